@@ -1,0 +1,7 @@
+file(GLOB _app_src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(ararat ${_app_src})
+target_link_libraries(ararat PRIVATE ararat::core ${ARARAT_ADAPTERS} CLI11::CLI11 TBB::tbb
+                      nlohmann_json::nlohmann_json)
+target_compile_options(ararat PRIVATE ${ARARAT_WARNINGS})
+target_compile_definitions(ararat PRIVATE ARARAT_HAVE_HEAVY=$<BOOL:${ARARAT_WITH_HEAVY}>)
+set_target_properties(ararat PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

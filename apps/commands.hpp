@@ -1,0 +1,21 @@
+#pragma once
+// The `ararat` subcommands. Each registers its options on the CLI11 app and returns the action
+// to run when it is chosen. Actions return the process exit status (0 ok, 1 runtime error);
+// ararat::Error thrown by an action becomes one line on stderr and status 1.
+#include <CLI/CLI.hpp>
+
+#include <functional>
+
+namespace ararat::cli {
+
+struct GlobalOptions {
+    bool quiet = false;
+};
+
+using Action = std::function<int()>;
+
+
+/// True when stderr is an interactive terminal (progress bars are drawn only then).
+bool stderr_is_terminal();
+
+}  // namespace ararat::cli

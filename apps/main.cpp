@@ -1,0 +1,63 @@
+// ararat: the command-line program (thin: parses arguments, calls the library).
+// Exit status: 0 ok, 1 runtime error (bad input, I/O), 2 usage error.
+#include <unistd.h>
+
+#include <cstdio>
+#include <exception>
+#include <iostream>
+#include <map>
+#include <string>
+
+#include "ararat/core/error.hpp"
+#include "ararat/core/version.hpp"
+#include "commands.hpp"
+
+namespace ararat::cli {
+bool stderr_is_terminal() { return isatty(fileno(stderr)) != 0; }
+}  // namespace ararat::cli
+
+int main(int argc, char** argv) {
+    using namespace ararat::cli;
+    CLI::App app{
+        "ararat: Monte Carlo radiometric ray tracing of vegetation canopies and terrain.\n"
+        "Traces rays from the sensor back through the scene; reports radiance, BRF and albedo\n"
+        "with standard errors. Run `ararat SUBCOMMAND --help` for each subcommand."};
+    app.name("ararat");
+    app.set_version_flag("--version", std::string("ararat ") + ararat::kVersion);
+    app.require_subcommand(1);
+    GlobalOptions g;
+    app.add_flag("-q,--quiet", g.quiet, "no progress bar or informational messages");
+
+    std::map<CLI::App*, Action> actions;
+    [[maybe_unused]] auto add = [&](const char* name, const char* help, auto adder) {
+        CLI::App* sub = app.add_subcommand(name, help);
+        actions[sub] = adder(*sub, g);
+    };
+    // ARARAT_SUBCOMMANDS
+
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForAllHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForVersion& e) {
+        return app.exit(e);
+    } catch (const CLI::ParseError& e) {
+        std::cerr << "ararat: " << e.what() << " (see ararat --help)\n";
+        return 2;
+    }
+    for (auto& [sub, action] : actions) {
+        if (!sub->parsed()) continue;
+        try {
+            return action();
+        } catch (const ararat::Error& e) {
+            std::cerr << "ararat: " << e.what() << "\n";
+            return 1;
+        } catch (const std::exception& e) {
+            std::cerr << "ararat: error: " << e.what() << "\n";
+            return 1;
+        }
+    }
+    return 2;
+}

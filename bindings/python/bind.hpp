@@ -1,0 +1,7 @@
+#pragma once
+// Declarations of the per-module binding functions (one bind_<module>.cpp each).
+#include <pybind11/pybind11.h>
+
+namespace ararat::python {
+void bind_core(pybind11::module_& m);
+}  // namespace ararat::python

@@ -1,0 +1,53 @@
+# ararat::core — header-only, std-only: everything under include/ararat except io/image/tools
+# adapters' implementations (which live in src/ and link their heavy dependencies PRIVATE).
+add_library(ararat_core INTERFACE)
+add_library(ararat::core ALIAS ararat_core)
+target_include_directories(ararat_core INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_features(ararat_core INTERFACE cxx_std_20)
+if(ARARAT_TRACE_DOUBLE)
+  target_compile_definitions(ararat_core INTERFACE ARARAT_TRACE_DOUBLE)
+endif()
+
+# Adapter libraries: one per folder of src/, created when the folder has sources.
+#   ararat_adapter(<name> <folder> [deps...])  -> target ararat_<name>, alias ararat::<name>
+function(ararat_adapter name folder)
+  file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${folder}/*.cpp)
+  if(NOT _src)
+    return()
+  endif()
+  add_library(ararat_${name} STATIC ${_src})
+  add_library(ararat::${name} ALIAS ararat_${name})
+  target_link_libraries(ararat_${name} PUBLIC ararat::core PRIVATE ${ARGN})
+  target_compile_options(ararat_${name} PRIVATE ${ARARAT_WARNINGS})
+  set_target_properties(ararat_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  set(ARARAT_ADAPTERS ${ARARAT_ADAPTERS} ararat::${name} PARENT_SCOPE)
+endfunction()
+
+set(ARARAT_ADAPTERS "")
+# std-only parsers, job loader (toml++), results writer (nlohmann-json), tracing engine glue.
+ararat_adapter(io io tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json TBB::tbb)
+if(ARARAT_WITH_HEAVY)
+  find_package(OpenImageIO 2.4 REQUIRED CONFIG)
+  # Debian's OIIO targets list /usr/include/opencv4, which does not exist (RECIPE §3).
+  foreach(_p INTERFACE_INCLUDE_DIRECTORIES INTERFACE_SYSTEM_INCLUDE_DIRECTORIES)
+    get_target_property(_v OpenImageIO::OpenImageIO ${_p})
+    if(_v)
+      list(FILTER _v EXCLUDE REGEX "opencv4")
+      set_target_properties(OpenImageIO::OpenImageIO PROPERTIES ${_p} "${_v}")
+    endif()
+  endforeach()
+  find_package(GDAL 3.6 REQUIRED CONFIG)
+  ararat_adapter(image image OpenImageIO::OpenImageIO)
+  ararat_adapter(gdal gdal GDAL::GDAL)
+  file(GLOB _vtk_src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/vtk/*.cpp)
+  if(_vtk_src)
+    find_package(VTK 9.1 REQUIRED COMPONENTS CommonCore CommonDataModel FiltersCore IOXML)
+    ararat_adapter(vtk vtk VTK::CommonCore VTK::CommonDataModel VTK::FiltersCore VTK::IOXML)
+  endif()
+  file(GLOB _cgal_src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/cgal/*.cpp)
+  if(_cgal_src)
+    find_package(CGAL 5.5 REQUIRED)
+    ararat_adapter(cgal cgal CGAL::CGAL)   # -frounding-math stays inside this target
+  endif()
+endif()
+set(ARARAT_ADAPTERS ${ARARAT_ADAPTERS} PARENT_SCOPE)

@@ -1,0 +1,78 @@
+# Catch2: v3 if installed (bookworm-backports), else Debian's v2 (RECIPE §5).
+find_package(Catch2 3 QUIET CONFIG)
+if(NOT Catch2_FOUND)
+  find_package(Catch2 2.13 REQUIRED CONFIG)
+endif()
+include(Catch)
+
+set(ARARAT_TEST_DATA ${CMAKE_SOURCE_DIR}/tests/data)
+
+# One executable per test folder; every .cpp in the folder is part of it. Test names are the
+# Catch2 test cases (catch_discover_tests), labelled with the folder's label.
+function(ararat_test_folder folder label)
+  file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
+  if(NOT _src)
+    return()
+  endif()
+  set(_exe ararat_${folder}_tests)
+  add_executable(${_exe} ${_src})
+  target_include_directories(${_exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(${_exe} PRIVATE Catch2::Catch2WithMain ararat::core ${ARARAT_ADAPTERS} TBB::tbb)
+  target_compile_options(${_exe} PRIVATE ${ARARAT_WARNINGS})
+  target_compile_definitions(${_exe} PRIVATE
+    ARARAT_SOURCE_DIR="${CMAKE_SOURCE_DIR}" ARARAT_BINARY_DIR="${CMAKE_BINARY_DIR}"
+    ARARAT_HAVE_HEAVY=$<BOOL:${ARARAT_WITH_HEAVY}>)
+  catch_discover_tests(${_exe} TEST_PREFIX "${label}." PROPERTIES LABELS ${label}
+                       DISCOVERY_TIMEOUT 60)
+endfunction()
+
+ararat_test_folder(unit unit)
+ararat_test_folder(statistical stat)
+ararat_test_folder(regression regression)
+
+# Header self-containment: every public header compiles alone, with only the std library and
+# our own include path (no third-party include directories at all).
+file(GLOB_RECURSE _headers CONFIGURE_DEPENDS RELATIVE ${CMAKE_SOURCE_DIR}/libararat/include
+     ${CMAKE_SOURCE_DIR}/libararat/include/ararat/*.hpp)
+set(_hdr_srcs "")
+foreach(_h ${_headers})
+  string(MAKE_C_IDENTIFIER ${_h} _id)
+  set(_f ${CMAKE_CURRENT_BINARY_DIR}/headers/${_id}.cpp)
+  file(CONFIGURE OUTPUT ${_f} CONTENT "#include \"${_h}\"\n#include \"${_h}\"\n")
+  list(APPEND _hdr_srcs ${_f})
+endforeach()
+add_library(ararat_header_check OBJECT ${_hdr_srcs})
+target_include_directories(ararat_header_check PRIVATE ${CMAKE_SOURCE_DIR}/libararat/include)
+target_compile_options(ararat_header_check PRIVATE ${ARARAT_WARNINGS} -Werror)
+if(ARARAT_TRACE_DOUBLE)
+  target_compile_definitions(ararat_header_check PRIVATE ARARAT_TRACE_DOUBLE)
+endif()
+# ctest re-checks it so that a header broken after the last build still fails the suite.
+add_test(NAME unit.headers_self_contained
+         COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target ararat_header_check)
+set_tests_properties(unit.headers_self_contained PROPERTIES LABELS unit)
+
+# CLI smoke tests.
+add_test(NAME unit.cli_version COMMAND $<TARGET_FILE:ararat> --version)
+set_tests_properties(unit.cli_version PROPERTIES LABELS unit
+                     PASS_REGULAR_EXPRESSION "^ararat ${PROJECT_VERSION}")
+add_test(NAME unit.cli_help COMMAND $<TARGET_FILE:ararat> --help)
+set_tests_properties(unit.cli_help PROPERTIES LABELS unit PASS_REGULAR_EXPRESSION "Usage: ararat")
+# usage errors exit with status 2 (DESIGN §4)
+add_test(NAME unit.cli_usage_error
+         COMMAND sh -c "\"$0\" --no-such-flag 2>/dev/null; test $? -eq 2" $<TARGET_FILE:ararat>)
+set_tests_properties(unit.cli_usage_error PROPERTIES LABELS unit)
+
+if(ARARAT_WITH_PYTHON AND TARGET _ararat)
+  file(GLOB _pytests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py)
+  if(_pytests)
+    add_test(NAME python.pytest
+             COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+    set_tests_properties(python.pytest PROPERTIES LABELS python
+      ENVIRONMENT "PYTHONPATH=${ARARAT_PY_BUILD_DIR};ARARAT_SOURCE_DIR=${CMAKE_SOURCE_DIR};ARARAT_BIN=$<TARGET_FILE:ararat>")
+  endif()
+endif()
+
+if(ARARAT_BENCH)
+  add_subdirectory(bench)
+endif()
