@@ -24,8 +24,10 @@ function(ararat_adapter name folder)
 endfunction()
 
 set(ARARAT_ADAPTERS "")
-# std-only parsers, job loader (toml++), results writer (nlohmann-json), tracing engine glue.
-ararat_adapter(io io tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json TBB::tbb)
+# scene_io: the extended-Wavefront and material-library readers (std only).
+ararat_adapter(scene_io scene_io)
+# job: job loader (toml++), results writer (nlohmann-json), scene building, render loop (oneTBB).
+ararat_adapter(job job tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json TBB::tbb)
 if(ARARAT_WITH_HEAVY)
   find_package(OpenImageIO 2.4 REQUIRED CONFIG)
   # Debian's OIIO targets list /usr/include/opencv4, which does not exist (RECIPE §3).

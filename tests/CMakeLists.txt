@@ -7,23 +7,48 @@ include(Catch)
 
 set(ARARAT_TEST_DATA ${CMAKE_SOURCE_DIR}/tests/data)
 
-# One executable per test folder; every .cpp in the folder is part of it. Test names are the
-# Catch2 test cases (catch_discover_tests), labelled with the folder's label.
+# One executable per (folder, module): tests/<folder>/test_<module>[_anything].cpp are linked
+# into ararat_<folder>_<module>; test names are the Catch2 test cases (catch_discover_tests),
+# prefixed and labelled with the folder's label. A module links ararat::core and the adapter
+# libraries listed in ARARAT_TEST_DEPS_<module> (those that exist), so one module's tests
+# build without the others.
+set(ARARAT_TEST_DEPS_reader  ararat::scene_io)
+set(ARARAT_TEST_DEPS_info    ararat::scene_io)
+set(ARARAT_TEST_DEPS_scene   ararat::scene_io)
+set(ARARAT_TEST_DEPS_job     ararat::job ararat::scene_io ararat::image)
+set(ARARAT_TEST_DEPS_render  ararat::job ararat::scene_io ararat::image)
+set(ARARAT_TEST_DEPS_image   ararat::image)
+set(ARARAT_TEST_DEPS_accel   ararat::scene_io)
+
 function(ararat_test_folder folder label)
-  file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
-  if(NOT _src)
-    return()
-  endif()
-  set(_exe ararat_${folder}_tests)
-  add_executable(${_exe} ${_src})
-  target_include_directories(${_exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(${_exe} PRIVATE Catch2::Catch2WithMain ararat::core ${ARARAT_ADAPTERS} TBB::tbb)
-  target_compile_options(${_exe} PRIVATE ${ARARAT_WARNINGS})
-  target_compile_definitions(${_exe} PRIVATE
-    ARARAT_SOURCE_DIR="${CMAKE_SOURCE_DIR}" ARARAT_BINARY_DIR="${CMAKE_BINARY_DIR}"
-    ARARAT_HAVE_HEAVY=$<BOOL:${ARARAT_WITH_HEAVY}>)
-  catch_discover_tests(${_exe} TEST_PREFIX "${label}." PROPERTIES LABELS ${label}
-                       DISCOVERY_TIMEOUT 60)
+  file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/test_*.cpp)
+  set(_modules "")
+  foreach(_f ${_src})
+    get_filename_component(_n ${_f} NAME_WE)
+    string(REGEX REPLACE "^test_([a-z0-9]+).*$" "\\1" _m ${_n})
+    list(APPEND _modules ${_m})
+    list(APPEND _files_${_m} ${_f})
+  endforeach()
+  list(REMOVE_DUPLICATES _modules)
+  foreach(_m ${_modules})
+    set(_exe ararat_${folder}_${_m})
+    add_executable(${_exe} ${_files_${_m}})
+    target_include_directories(${_exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+    set(_deps "")
+    foreach(_d ${ARARAT_TEST_DEPS_${_m}})
+      if(TARGET ${_d})
+        list(APPEND _deps ${_d})
+      endif()
+    endforeach()
+    target_link_libraries(${_exe} PRIVATE Catch2::Catch2WithMain ararat::core ${_deps} TBB::tbb)
+    target_compile_options(${_exe} PRIVATE ${ARARAT_WARNINGS})
+    target_compile_definitions(${_exe} PRIVATE
+      ARARAT_SOURCE_DIR="${CMAKE_SOURCE_DIR}" ARARAT_BINARY_DIR="${CMAKE_BINARY_DIR}"
+      ARARAT_HAVE_HEAVY=$<BOOL:${ARARAT_WITH_HEAVY}>)
+    set_target_properties(${_exe} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+    catch_discover_tests(${_exe} TEST_PREFIX "${label}." PROPERTIES LABELS ${label}
+                         DISCOVERY_TIMEOUT 60)
+  endforeach()
 endfunction()
 
 ararat_test_folder(unit unit)
