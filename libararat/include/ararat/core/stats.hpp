@@ -10,9 +10,11 @@ namespace ararat {
 struct TraceCounters {
     std::uint64_t rays = 0;         ///< closest-hit queries
     std::uint64_t shadow_rays = 0;  ///< any-hit queries
+    std::uint64_t depth_limited = 0;  ///< paths stopped by the safety depth limit
     TraceCounters& operator+=(const TraceCounters& o) {
         rays += o.rays;
         shadow_rays += o.shadow_rays;
+        depth_limited += o.depth_limited;
         return *this;
     }
 };

@@ -1,0 +1,164 @@
+#pragma once
+/// \file
+/// Reverse Monte Carlo ray tracing (Lewis & Muller 1992; DESIGN §1). From each hit: one shadow
+/// ray to the sun (next-event estimation) and m diffuse rays (branching ratio; m = 1 is path
+/// tracing) drawn cosine-weighted into the reflection or transmission hemisphere, chosen with
+/// probability 1 - P_T / P_T and reweighted (so the choice never biases). The tree stops at
+/// max_order scatterings, or (max_order = 0) by Russian roulette driven by the largest band
+/// throughput. Escaped rays collect the sky. Geometry interface: see integrator/periodic.hpp.
+#include <algorithm>
+#include <cstdint>
+
+#include "ararat/core/frame.hpp"
+#include "ararat/core/math.hpp"
+#include "ararat/core/ray.hpp"
+#include "ararat/core/rng.hpp"
+#include "ararat/core/sampling.hpp"
+#include "ararat/core/spectrum.hpp"
+#include "ararat/core/stats.hpp"
+#include "ararat/geometry/surface.hpp"
+#include "ararat/illumination/sun.hpp"
+#include "ararat/integrator/tally.hpp"
+#include "ararat/materials/material_table.hpp"
+
+namespace ararat {
+
+struct IntegratorSettings {
+    int max_order = 0;        ///< scatterings kept; 0 = unlimited with Russian roulette
+    int branching = 1;        ///< diffuse rays per hit
+    int rr_start_order = 2;   ///< Russian roulette from this many scatterings on (max_order = 0)
+    int max_depth = 1000;     ///< safety stop for unlimited paths (counted in stats)
+    int orders_tallied = 10;  ///< by-order tallies 1..K (K <= kMaxTalliedOrders)
+    int max_transparent = 64; ///< transparent surfaces crossed per segment before giving up
+};
+
+/// What one primary sample carries along every branch: per-band illumination at the path's
+/// wavelengths.
+struct PathLight {
+    SpectralBundle e_sun;  ///< E_sun(lambda_b)
+    SpectralBundle l_sky;  ///< L_sky(lambda_b)
+    PathWavelengths wavelengths;
+};
+
+template <class G>
+class PathTracer {
+public:
+    PathTracer(const G& geometry, const MaterialTable& materials, const Sun& sun, const IntegratorSettings& s,
+               bool sky_on)
+        : g_(geometry), m_(materials), sun_(sun), s_(s), sun_on_(sun.enabled()), sky_on_(sky_on) {
+        s_.orders_tallied = std::clamp(s_.orders_tallied, 0, kMaxTalliedOrders);
+        s_.branching = std::max(1, s_.branching);
+    }
+
+    /// Traces one primary ray and everything it spawns; adds radiance to `tally`.
+    void trace(const Ray& primary, const PathLight& light, RngStream& rng, SampleTally& tally,
+               TraceCounters& counters) const {
+        SpectralBundle throughput(light.e_sun.size(), 1.f);
+        trace_from(primary, throughput, 0, false, 0, light, rng, tally, counters);
+    }
+
+private:
+    /// Follows one branch: `ray` has been scattered `order` times so far (the last time by the
+    /// ground when last_ground), carrying `throughput`.
+    void trace_from(Ray ray, SpectralBundle throughput, int order, bool last_ground, int depth,
+                    const PathLight& light, RngStream& rng, SampleTally& tally, TraceCounters& counters) const {
+        for (;;) {
+            // 1. Closest hit, passing through transparent surfaces.
+            typename G::Hit hit;
+            SurfaceRecord sr;
+            bool found = false;
+            for (int crossed = 0; crossed <= s_.max_transparent; ++crossed) {
+                ++counters.rays;
+                if (!g_.intersect(ray, hit)) break;
+                sr = g_.surface(ray, hit);
+                if (m_.entry(sr.material).kind != MaterialKind::transparent) { found = true; break; }
+                ray.org = offset_ray_origin(sr.p, sr.p_error, sr.ng, ray.dir);
+                ray.t_min = 0;
+                ray.t_max = kInf<Real>;
+            }
+            if (!found) {
+                if (sky_on_) tally.add(order, last_ground, throughput * light.l_sky);
+                return;
+            }
+            const int k = order + 1;  // this hit is scattering event k
+            if (s_.max_order > 0 && k > s_.max_order) return;
+            const bool ground = g_.is_ground(hit);
+            // 2. Orient: n_side is the normal on the side the ray came from (seed eq. 8).
+            const Vec3r wo = -ray.dir;
+            const Vec3r n_side = dot(wo, sr.ng) >= Real(0) ? sr.ng : -sr.ng;
+
+            // 3. Next-event estimation towards the sun.
+            if (sun_on_) {
+                const Vec3r ws = sun_.sample_direction(rng.next_float(), rng.next_float());
+                const Real cos_s = dot(ws, n_side);
+                const bool transmit = cos_s < Real(0);
+                const SpectralBundle f = m_.eval(sr.material, transmit, light.wavelengths);
+                if (!f.is_black() && cos_s != Real(0)) {
+                    Ray shadow{offset_ray_origin(sr.p, sr.p_error, sr.ng, ws), ws, Real(0), kInf<Real>};
+                    if (!shadow_blocked(shadow, counters)) {
+                        const float w = float(std::abs(cos_s) * Real(kInvPi));
+                        tally.add(k, ground, throughput * f * light.e_sun * w);
+                    }
+                }
+            }
+
+            // 4. Continue: stop when no band can contribute any more.
+            if (s_.max_order > 0 && k >= s_.max_order) return;
+            if (depth >= s_.max_depth) { ++counters.depth_limited; return; }
+            if (s_.max_order == 0 && k >= s_.rr_start_order) {
+                const float q = std::min(1.f, throughput.max_value());
+                if (!(rng.next_float() < q)) return;
+                throughput *= 1.f / q;
+            }
+            const float p_t = m_.entry(sr.material).p_transmit;
+            const int m = s_.branching;
+            bool continued = false;
+            for (int branch = 0; branch < m; ++branch) {
+                const bool transmit = rng.next_float() < p_t;
+                const SpectralBundle f = m_.eval(sr.material, transmit, light.wavelengths);
+                const Vec3r local = sample_cosine_hemisphere<Real>(rng.next_float(), rng.next_float());
+                // f/pi * cos / (cos/pi) = f, over the probability of picking this hemisphere
+                const SpectralBundle t = throughput * f * (1.f / (float(m) * (transmit ? p_t : 1.f - p_t)));
+                if (t.is_black()) continue;
+                const Frame<Real> fr = Frame<Real>::from_normal(transmit ? -n_side : n_side);
+                const Vec3r wi = normalize(fr.to_world(local));
+                const Ray next{offset_ray_origin(sr.p, sr.p_error, sr.ng, wi), wi, Real(0), kInf<Real>};
+                if (branch + 1 < m) {
+                    trace_from(next, t, k, ground, depth + 1, light, rng, tally, counters);
+                } else {
+                    ray = next;
+                    throughput = t;
+                    continued = true;
+                }
+            }
+            if (!continued) return;
+            order = k;
+            last_ground = ground;
+            ++depth;
+        }
+    }
+
+    bool shadow_blocked(Ray shadow, TraceCounters& counters) const {
+        ++counters.shadow_rays;
+        if (!m_.any_transparent()) return g_.occluded(shadow);
+        // With transparent materials, walk the hits and skip transparent surfaces.
+        for (int crossed = 0; crossed <= s_.max_transparent; ++crossed) {
+            typename G::Hit hit;
+            if (!g_.intersect(shadow, hit)) return false;
+            const SurfaceRecord sr = g_.surface(shadow, hit);
+            if (m_.entry(sr.material).kind != MaterialKind::transparent) return true;
+            shadow.org = offset_ray_origin(sr.p, sr.p_error, sr.ng, shadow.dir);
+            shadow.t_min = 0;
+            shadow.t_max = kInf<Real>;
+        }
+        return true;
+    }
+
+    const G& g_;
+    const MaterialTable& m_;
+    const Sun& sun_;
+    IntegratorSettings s_;
+    bool sun_on_, sky_on_;
+};
+
+}  // namespace ararat

@@ -1,0 +1,131 @@
+// The path tracer against exact answers (VALIDATION.md §1, §4) on a brute-force geometry, so
+// these tests exercise only the integrator: Lambertian plane BRF = rho (exactly, every view and
+// sun angle), HDRF = rho under an isotropic sky, albedo = rho, and the white furnace (albedo 1,
+// HDRF 1) in a periodic disc canopy with conservative leaves.
+#include <cmath>
+
+#include "ararat/integrator/periodic.hpp"
+#include "ararat/integrator/render.hpp"
+#include "ararat/scene/synthetic.hpp"
+#include "catch.hpp"
+#include "unit/test_integrator_util.hpp"
+
+using namespace ararat;
+
+namespace {
+
+Tabulated constant(double v) { return Tabulated{{500.0}, {v}}; }
+
+struct Fixture {
+    WavebandSet bands = WavebandSet::impulses({650, 860});
+    MaterialTable mats{bands};
+    Sun sun;
+    IsotropicSky sky;
+    SpectralSetup spec() const { return {&bands, &sun, &sky}; }
+};
+
+TargetArea target_for(double half, double z_top) { return {-half, -half, half, half, 0.0, z_top}; }
+
+}  // namespace
+
+TEST_CASE("Lambertian plane: BRF = rho exactly at every view and sun angle", "[integrator]") {
+    Fixture f;
+    const std::uint32_t soil = f.mats.add_lambertian("soil", Tabulated{{650, 860}, {0.2, 0.45}}, {}, -1, "test");
+    test::BruteGeometry g;
+    g.ground_material = soil;
+    for (double sza : {0.0, 30.0, 60.0, 85.0}) {
+        f.sun = Sun::from_angles(sza, 120.0, 0.0, constant(1.7));
+        PathTracer<test::BruteGeometry> pt(g, f.mats, f.sun, IntegratorSettings{1, 1}, false);
+        const auto views = view_grid({0, 20, 45, 70, 85}, {0, 90, 300});
+        RenderCounts counts;
+        const auto r = render_brf(pt, f.spec(), views, target_for(10, 1), 0, 2000, 2000, 7, 4, serial_for, counts);
+        for (std::size_t v = 0; v < views.size(); ++v) {
+            CHECK(r[v].total(0).mean == Approx(0.2).epsilon(1e-5));
+            CHECK(r[v].total(1).mean == Approx(0.45).epsilon(1e-5));
+            CHECK(r[v].total(1).stderr_mean() < 1e-6);
+            CHECK(r[v].uncollided(1).mean == Approx(0.45).epsilon(1e-5));
+            CHECK(r[v].collided(1).mean == 0.0);
+            CHECK(r[v].order(0, 1).mean == Approx(0.45).epsilon(1e-5));
+        }
+    }
+}
+
+TEST_CASE("Lambertian plane under sun and isotropic sky: HDRF = rho", "[integrator]") {
+    Fixture f;
+    const std::uint32_t soil = f.mats.add_lambertian("soil", Tabulated{{650, 860}, {0.3, 0.6}}, {}, -1, "test");
+    test::BruteGeometry g;
+    g.ground_material = soil;
+    f.sun = Sun::from_angles(40.0, 0.0, 0.0, constant(1.0));
+    f.sky.radiance = constant(0.1);
+    PathTracer<test::BruteGeometry> pt(g, f.mats, f.sun, IntegratorSettings{0, 1}, true);
+    RenderCounts counts;
+    const auto r = render_brf(pt, f.spec(), view_grid({0, 50}, {90}), target_for(5, 1), 0, 20000, 20000, 3, 4,
+                              serial_for, counts);
+    for (const auto& v : r) {
+        // Cosine sampling of a Lambertian plane under an isotropic sky is a zero-variance
+        // estimator (every escaped ray carries rho L), so the answer is exact here too.
+        CHECK(v.total(0).mean == Approx(0.3).epsilon(1e-5));
+        CHECK(v.total(1).mean == Approx(0.6).epsilon(1e-5));
+        CHECK(v.total(1).stderr_mean() < 1e-6);
+    }
+}
+
+TEST_CASE("Lambertian plane albedo = rho (directional-hemispherical)", "[integrator]") {
+    Fixture f;
+    const std::uint32_t soil = f.mats.add_lambertian("soil", Tabulated{{650, 860}, {0.25, 0.5}}, {}, -1, "test");
+    test::BruteGeometry g;
+    g.ground_material = soil;
+    f.sun = Sun::from_angles(30.0, 10.0, 0.0, constant(1.0));
+    PathTracer<test::BruteGeometry> pt(g, f.mats, f.sun, IntegratorSettings{0, 1}, false);
+    RenderCounts counts;
+    const auto a = render_albedo(pt, f.spec(), target_for(5, 1), 4096, 5, 4, serial_for, counts);
+    CHECK(a.total(0).mean == Approx(0.25).epsilon(1e-5));
+    CHECK(a.total(1).mean == Approx(0.5).epsilon(1e-5));
+}
+
+TEST_CASE("white furnace: conservative periodic canopy has albedo 1 and HDRF 1", "[integrator]") {
+    // Leaves rho + tau = 1 over a white soil in a periodic tile absorb nothing (VALIDATION §4).
+    Fixture f;
+    const std::uint32_t soil = f.mats.add_lambertian("soil", constant(1.0), {}, -1, "test");
+    const std::uint32_t leaf = f.mats.add_lambertian("leaf", constant(0.55), constant(0.45), -1, "test");
+    io::SceneDescription d;
+    synthetic::CanopyParams p;
+    p.tile_x = p.tile_y = 2.0;
+    p.leaf_radius = 0.1;
+    p.lai = 2.0;
+    p.z_bottom = 0.2;
+    p.z_top = 1.0;
+    p.ground = false;
+    synthetic::add_poisson_canopy(d, p);
+    test::BruteGeometry g;
+    g.ground_material = soil;
+    for (const auto& k : d.discs) g.discs.push_back({d.vertices[k.centre], normalize(d.vertices[k.normal]), k.radius, leaf});
+    const Bbox3<Real> b = g.finite_bounds();
+    const Tile tile{0, 0, 2, 2, 0, b.hi.z};
+    PeriodicGeometry<test::BruteGeometry> pg(g, tile);
+    const TargetArea target{0, 0, 2, 2, 0, double(b.hi.z)};
+
+    SECTION("albedo under the sun alone") {
+        f.sun = Sun::from_angles(35.0, 0.0, 0.0, constant(1.0));
+        PathTracer<PeriodicGeometry<test::BruteGeometry>> pt(pg, f.mats, f.sun, IntegratorSettings{0, 1}, false);
+        RenderCounts counts;
+        const auto a = render_albedo(pt, f.spec(), target, 6000, 11, 6, serial_for, counts);
+        INFO("albedo " << a.total(0).mean << " +- " << a.total(0).stderr_mean());
+        CHECK(a.total(0).stderr_mean() > 0);
+        CHECK(std::abs(a.total(0).mean - 1.0) < 4 * a.total(0).stderr_mean());
+        CHECK(a.multiple(0).mean > 0.05);  // the canopy really scatters many orders
+        CHECK(counts.counters.depth_limited == 0);
+    }
+    SECTION("HDRF under an isotropic sky alone, several views") {
+        f.sun = Sun::from_angles(0.0, 0.0, 0.0, constant(0.0));
+        f.sky.radiance = constant(1.0);
+        PathTracer<PeriodicGeometry<test::BruteGeometry>> pt(pg, f.mats, f.sun, IntegratorSettings{0, 1}, true);
+        RenderCounts counts;
+        const auto r = render_brf(pt, f.spec(), view_grid({0, 60}, {45}), target, 0, 3000, 3000, 13, 6, serial_for,
+                                  counts);
+        for (const auto& v : r) {
+            INFO("hdrf " << v.total(0).mean << " +- " << v.total(0).stderr_mean());
+            CHECK(std::abs(v.total(0).mean - 1.0) < 4 * v.total(0).stderr_mean() + 1e-6);
+        }
+    }
+}
