@@ -1,0 +1,261 @@
+#pragma once
+/// \file
+/// The bounding-box hierarchy: binned-SAH build over boxes, kBvhWidth-wide nodes, and ordered
+/// (Kay & Kajiya 1986) closest-hit and any-hit traversal. The hierarchy never sees geometry:
+/// the caller passes one box per primitive and, at trace time, a leaf callable that tests a
+/// primitive by its index in that box span.
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <utility>
+#include <vector>
+
+#include "ararat/accel/bvh_builder.hpp"
+#include "ararat/accel/bvh_node.hpp"
+#include "ararat/accel/executor.hpp"
+#include "ararat/core/bbox.hpp"
+#include "ararat/core/ray.hpp"
+
+namespace ararat::accel {
+
+class Bvh {
+public:
+    /// Deepest wide-node path the builder can produce (binary depth <= 48 SAH levels + 27
+    /// median levels), which sizes the fixed traversal stack.
+    static constexpr int kMaxDepth = 80;
+    static constexpr int kStackSize = (kBvhWidth - 1) * kMaxDepth + 1;
+
+    Bvh() = default;
+
+    /// Builds the hierarchy over boxes[i], i < 2^27. Boxes that are empty or not finite are
+    /// left out (their primitives are never reported). Deterministic: the same boxes and
+    /// options give the same tree for any executor. Throws std::bad_alloc only.
+    template <class Exec = SerialExecutor>
+        requires Executor<Exec>
+    static Bvh build(std::span<const Bbox3<Real>> boxes, const BvhBuildOptions& options = {},
+                     const Exec& exec = {});
+
+    /// Closest hit. Calls leaf(prim_index, ray) for primitives whose boxes the ray segment
+    /// [ray.t_min, ray.t_max] enters, nearest entry first, until no unvisited box starts
+    /// before ray.t_max. leaf must return true iff it found a hit with t < ray.t_max, and
+    /// then set ray.t_max = t (the caller remembers which primitive that was). Returns
+    /// whether any leaf call returned true. No allocation, no exceptions, no recursion.
+    template <class Leaf>
+    bool intersect(Ray& ray, Leaf&& leaf) const {
+        return traverse<true>(ray, leaf);
+    }
+
+    /// Any hit: calls leaf(prim_index, ray) (ray is const) until one returns true; returns
+    /// whether one did.
+    template <class Leaf>
+    bool occluded(const Ray& ray, Leaf&& leaf) const {
+        Ray r = ray;
+        auto l = [&](std::uint32_t i, Ray& rr) -> bool { return leaf(i, std::as_const(rr)); };
+        return traverse<false>(r, l);
+    }
+
+    /// Union of the boxes of the primitives in the hierarchy (empty if none).
+    Bbox3<Real> bounds() const { return bounds_; }
+    /// Number of primitives referenced (boxes that were not empty or non-finite).
+    std::size_t primitive_count() const { return prim_index_.size(); }
+    std::size_t node_count() const { return nodes_.size(); }
+    /// Number of wide nodes on the longest root-to-leaf path.
+    int depth() const { return depth_; }
+    bool empty() const { return nodes_.empty(); }
+    /// Heap bytes held (nodes + primitive indices).
+    std::size_t memory_bytes() const {
+        return nodes_.capacity() * sizeof(BvhNode) + prim_index_.capacity() * sizeof(std::uint32_t);
+    }
+    /// Read-only view of the nodes (root = 0) and of the leaf primitive indices, for tests
+    /// and statistics.
+    std::span<const BvhNode> nodes() const { return nodes_; }
+    std::span<const std::uint32_t> primitive_indices() const { return prim_index_; }
+
+    /// Renames every primitive index p in the leaves to new_index[p] (e.g. after the caller
+    /// reordered its primitives into leaf order for locality). new_index covers the input span.
+    void remap_primitives(std::span<const std::uint32_t> new_index) {
+        for (auto& p : prim_index_) p = new_index[p];
+    }
+
+private:
+    template <bool Closest, class Leaf>
+    bool traverse(Ray& ray, Leaf& leaf) const;
+
+    int collapse(const std::vector<detail::BinaryNode>& bin, std::uint32_t b, int depth);
+    void set_slot(std::uint32_t node, int slot, const Bbox3<Real>& box, NodeRef ref) {
+        BvhNode& n = nodes_[node];
+        n.bounds[kLoX][slot] = box.lo.x; n.bounds[kHiX][slot] = box.hi.x;
+        n.bounds[kLoY][slot] = box.lo.y; n.bounds[kHiY][slot] = box.hi.y;
+        n.bounds[kLoZ][slot] = box.lo.z; n.bounds[kHiZ][slot] = box.hi.z;
+        n.child[slot] = ref;
+    }
+    std::uint32_t new_node() {
+        BvhNode n;
+        for (int s = 0; s < kBvhWidth; ++s) {
+            for (int r = 0; r < 6; r += 2) {
+                n.bounds[r][s] = kInf<Real>;
+                n.bounds[r + 1][s] = -kInf<Real>;
+            }
+            n.child[s] = kEmptySlot;
+        }
+        nodes_.push_back(n);
+        return std::uint32_t(nodes_.size() - 1);
+    }
+
+    std::vector<BvhNode> nodes_;
+    std::vector<std::uint32_t> prim_index_;
+    Bbox3<Real> bounds_;
+    int depth_ = 0;
+};
+
+// ---------------------------------------------------------------------------------------------
+
+template <class Exec>
+    requires Executor<Exec>
+Bvh Bvh::build(std::span<const Bbox3<Real>> boxes, const BvhBuildOptions& options, const Exec& exec) {
+    Bvh out;
+    // Step 1: references to the valid boxes, with the scene box and the centre box.
+    std::vector<detail::BuildRef> refs;
+    refs.reserve(boxes.size());
+    Bbox3<Real> box, cbox;
+    for (std::size_t i = 0; i < boxes.size() && i <= kMaxLeafFirst; ++i) {
+        const Bbox3<Real>& b = boxes[i];
+        if (b.empty() || !is_finite(b.lo) || !is_finite(b.hi)) continue;
+        refs.push_back({b.lo, std::uint32_t(i), b.hi, 0});
+        box.extend(b);
+        cbox.extend(b.lo + b.hi);
+    }
+    out.bounds_ = box;
+    if (refs.empty()) return out;
+    // Step 2: binary SAH tree (2n - 1 node slots; leaves hold ranges of refs).
+    std::vector<detail::BinaryNode> bin(2 * refs.size() - 1);
+    detail::BinaryBuilder<Exec> builder(refs, bin, options, exec);
+    builder.build(0, 0, std::uint32_t(refs.size()), box, cbox, 0);
+    // Step 3: leaf order of primitives, and collapse into wide nodes (root = node 0).
+    out.prim_index_.resize(refs.size());
+    exec.parallel_for(refs.size(), [&](std::size_t b, std::size_t e) {
+        for (std::size_t i = b; i < e; ++i) out.prim_index_[i] = refs[i].index;
+    });
+    out.nodes_.reserve(refs.size() / (kBvhWidth - 1) + 1);
+    if (bin[0].leaf) {
+        const std::uint32_t root = out.new_node();
+        out.set_slot(root, 0, bin[0].box, make_leaf(bin[0].a, bin[0].b));
+        out.depth_ = 1;
+    } else {
+        out.depth_ = out.collapse(bin, 0, 1);
+    }
+    out.nodes_.shrink_to_fit();
+    return out;
+}
+
+/// Wide node from binary node b (inner): open the largest-area inner child until kBvhWidth
+/// children are gathered, then recurse (pre-order, so a node's first subtree follows it in
+/// memory). Returns the depth of the deepest wide node below (inclusive).
+inline int Bvh::collapse(const std::vector<detail::BinaryNode>& bin, std::uint32_t b, int depth) {
+    const std::uint32_t node = new_node();
+    std::uint32_t kids[kBvhWidth] = {bin[b].a, bin[b].b};
+    int k = 2;
+    while (k < kBvhWidth) {
+        int best = -1;
+        Real best_area = -1;
+        for (int i = 0; i < k; ++i) {
+            const auto& c = bin[kids[i]];
+            if (!c.leaf && c.box.half_area() > best_area) { best = i; best_area = c.box.half_area(); }
+        }
+        if (best < 0) break;
+        const auto& c = bin[kids[best]];
+        kids[best] = c.a;
+        kids[k++] = c.b;
+    }
+    int deepest = depth;
+    for (int i = 0; i < k; ++i) {
+        const auto& c = bin[kids[i]];
+        if (c.leaf) {
+            set_slot(node, i, c.box, make_leaf(c.a, c.b));
+        } else {
+            const auto child = std::uint32_t(nodes_.size());
+            deepest = std::max(deepest, collapse(bin, kids[i], depth + 1));
+            set_slot(node, i, c.box, child);
+        }
+    }
+    return deepest;
+}
+
+/// Ordered traversal (Kay & Kajiya 1986 as in Embree's node_intersector1.h): test all children
+/// of a node at once; go to the nearest entered child, push the others farthest-first with
+/// their entry distances; on pop, skip entries that start beyond the closest hit so far.
+/// Leaves appear among the children, so primitive boxes are ordered the same way.
+template <bool Closest, class Leaf>
+bool Bvh::traverse(Ray& ray, Leaf& leaf) const {
+    if (nodes_.empty()) return false;
+    // A NaN origin or direction would pass every slab test (comparisons with NaN are false).
+    if (!is_finite(ray.org) || ray.dir.x != ray.dir.x || ray.dir.y != ray.dir.y || ray.dir.z != ray.dir.z)
+        return false;
+    struct Entry {
+        NodeRef ref;
+        Real dist;
+    };
+    Entry stack[kStackSize];
+    int sp = 0;
+    const NodeRay nr(ray);
+    // Conservative culling distance: the closest hit's t padded by 16 ulps, so that a box
+    // whose computed entry rounds just past a primitive's computed t is still opened.
+    constexpr Real kPad = Real(1) + Real(32) * kMachineEps<Real>;
+    Real t_cull = ray.t_max * kPad;
+    bool hit = false;
+    NodeRef ref = 0;
+    for (;;) {
+        if (!is_leaf(ref)) {
+            Simd<Real> t_entry;
+            unsigned mask = intersect_children(nodes_[ref], nr, ray.t_min, t_cull, t_entry);
+            const BvhNode& n = nodes_[ref];
+            if (mask != 0) {
+                const int first = std::countr_zero(mask);
+                mask &= mask - 1;
+                if (mask == 0) {  // one child: no stack traffic
+                    ref = n.child[first];
+                    continue;
+                }
+                // Several: push all, sort the pushed run by decreasing entry (nearest on top).
+                const int base = sp;
+                stack[sp++] = {n.child[first], t_entry[first]};
+                do {
+                    const int i = std::countr_zero(mask);
+                    mask &= mask - 1;
+                    stack[sp++] = {n.child[i], t_entry[i]};
+                } while (mask != 0);
+                if constexpr (Closest) {
+                    for (int i = base + 1; i < sp; ++i) {  // insertion sort of <= kBvhWidth
+                        const Entry e = stack[i];
+                        int j = i;
+                        for (; j > base && stack[j - 1].dist < e.dist; --j) stack[j] = stack[j - 1];
+                        stack[j] = e;
+                    }
+                }
+                ref = stack[--sp].ref;
+                continue;
+            }
+        } else {
+            const std::uint32_t first = leaf_first(ref), count = leaf_count(ref);
+            for (std::uint32_t i = 0; i < count; ++i) {
+                if (leaf(prim_index_[first + i], ray)) {
+                    if constexpr (!Closest) return true;
+                    hit = true;
+                    t_cull = ray.t_max * kPad;
+                }
+            }
+        }
+        // Pop the next candidate that may still hold a closer hit.
+        for (;;) {
+            if (sp == 0) return hit;
+            const Entry& e = stack[--sp];
+            if (!Closest || e.dist <= t_cull) {
+                ref = e.ref;
+                break;
+            }
+        }
+    }
+}
+
+}  // namespace ararat::accel
