@@ -1,0 +1,68 @@
+#pragma once
+/// \file
+/// Results of a run (FORMATS.md §4) in std types, their JSON form, and the entry point that
+/// runs a job. Every estimate carries its standard error.
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "ararat/io/job.hpp"
+
+namespace ararat::io {
+
+/// Per-band mean and standard error of the mean.
+struct Estimate {
+    std::vector<double> value, stderr;
+};
+
+struct ViewResult {
+    double zenith_deg = 0, azimuth_deg = 0;
+    std::uint64_t rays = 0;
+    Estimate brf;  ///< BRF (HDRF with a sky); radiance for a perspective sensor
+    Estimate single_uncollided, single_collided, multiple;
+    std::vector<Estimate> by_order;  ///< orders 1..K
+    std::string image;               ///< image written for this view ("" if none)
+};
+
+struct RunStats {
+    std::uint64_t rays_traced = 0, shadow_rays = 0, camera_paths = 0, depth_limited = 0;
+    double seconds = 0, build_seconds = 0;
+    int threads = 1;
+    std::uint64_t scene_primitives = 0, stored_primitives = 0, memory_bytes = 0;
+};
+
+struct RunResult {
+    std::string version;
+    std::string job_json;  ///< the resolved job (job_to_json)
+    std::string sensor;    ///< brf | perspective | albedo
+    std::vector<double> bands_nm;
+    std::vector<std::string> band_names;
+    std::vector<ViewResult> views;
+    std::optional<Estimate> albedo;
+    /// Perspective sensor: radiance and its standard error per pixel, interleaved by band.
+    int image_width = 0, image_height = 0;
+    std::vector<float> image_radiance, image_stderr;
+    RunStats stats;
+    std::vector<std::string> warnings;
+};
+
+struct RunOptions {
+    int threads = 0;                         ///< 0: all cores
+    std::function<void(double)> progress;    ///< fraction done, from worker threads
+    std::function<void(const std::string&)> warn;  ///< one line per warning
+};
+
+/// Loads the scene, runs the job and writes its outputs (output.json, output.image).
+/// Throws ararat::Error subclasses ("file:line: message") before any tracing starts for bad
+/// input. Results are bitwise identical for any thread count with the same seed.
+RunResult run_job(const JobSpec& job, const RunOptions& options = {});
+
+/// FORMATS.md §4 JSON text.
+std::string results_to_json(const RunResult& r);
+
+/// Writes text to path atomically (temporary file + rename; parent folders created).
+void write_text_atomic(const std::string& path, const std::string& text);
+
+}  // namespace ararat::io

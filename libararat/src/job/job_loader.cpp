@@ -1,0 +1,450 @@
+// Job files (FORMATS.md §3) through toml++: every key checked against the schema, with
+// positions for every message ("job.toml:12: ...").
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+
+#include "ararat/core/error.hpp"
+#include "ararat/core/spectrum.hpp"
+#include "ararat/io/job.hpp"
+
+namespace fs = std::filesystem;
+
+namespace ararat::io {
+namespace {
+
+const std::map<std::string, std::set<std::string>>& schema() {
+    static const std::map<std::string, std::set<std::string>> s{
+        {"scene", {"objects", "materials", "periodic", "tile"}},
+        {"spectral", {"bands_nm", "rsr"}},
+        {"sun", {"zenith_deg", "azimuth_deg", "irradiance", "half_angle_deg"}},
+        {"sky", {"radiance"}},
+        {"sensor", {"type", "view_zenith_deg", "view_azimuth_deg", "target", "reference_z", "position", "look_at",
+                    "fov_deg", "pixels", "samples_per_pixel"}},
+        {"sampling", {"rays_per_view", "max_order", "branching", "seed", "target_rel_error", "max_rays_per_view",
+                      "orders_tallied"}},
+        {"output", {"json", "image"}},
+    };
+    return s;
+}
+
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+    std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
+    for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+    for (std::size_t i = 1; i <= a.size(); ++i) {
+        cur[0] = i;
+        for (std::size_t j = 1; j <= b.size(); ++j)
+            cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+        std::swap(prev, cur);
+    }
+    return prev[b.size()];
+}
+
+std::string did_you_mean(const std::string& key, const std::set<std::string>& candidates) {
+    std::string best;
+    std::size_t best_d = 1000;
+    for (const auto& c : candidates) {
+        const std::size_t d = edit_distance(key, c);
+        if (d < best_d) { best_d = d; best = c; }
+    }
+    if (best_d <= std::max<std::size_t>(2, key.size() / 3)) return " (did you mean '" + best + "'?)";
+    return "";
+}
+
+/// Reports errors at a node's position. Overrides carry their text as the source path.
+struct Where {
+    std::string job_path;
+    /// dotted key -> the `--set` text that provided it (values copied in by a merge lose
+    /// their source position, so messages about them name the override instead).
+    std::map<std::string, std::string> overrides;
+    JobError at(const toml::node& n, const std::string& msg) const {
+        const auto& src = n.source();
+        if (src.begin.line == 0) {
+            for (const auto& [key, text] : overrides)
+                if (msg.find(key) != std::string::npos) return JobError("--set " + text, 0, msg);
+        }
+        const std::string path = src.path ? std::string(*src.path) : job_path;
+        if (path.rfind("--set ", 0) == 0) return JobError(path, 0, msg);
+        return JobError(path, int(src.begin.line), msg);
+    }
+    JobError at_file(const std::string& msg) const { return JobError(job_path, 0, msg); }
+};
+
+/// Deep merge of `src` into `dst` (override values replace, tables merge).
+void merge_into(toml::table& dst, const toml::table& src) {
+    for (auto&& [k, v] : src) {
+        if (v.is_table() && dst.contains(k) && dst.get(k)->is_table()) {
+            merge_into(*dst.get(k)->as_table(), *v.as_table());
+        } else {
+            dst.insert_or_assign(k, v);
+        }
+    }
+}
+
+void apply_override(toml::table& root, const std::string& ov) {
+    const auto eq = ov.find('=');
+    const std::string where = "--set " + ov;
+    if (eq == std::string::npos || eq == 0) throw JobError(where, 0, "expected key=value");
+    const std::string key = ov.substr(0, eq), value = ov.substr(eq + 1);
+    auto parse_snippet = [&](const std::string& v) { return toml::parse(key + " = " + v, where); };
+    toml::table t;
+    try {
+        t = parse_snippet(value);
+    } catch (const toml::parse_error&) {
+        // a bare word: take it as a string (e.g. --set scene.objects=field.obj)
+        std::string quoted = "\"";
+        for (char c : value) {
+            if (c == '"' || c == '\\') quoted += '\\';
+            quoted += c;
+        }
+        quoted += '"';
+        try {
+            t = parse_snippet(quoted);
+        } catch (const toml::parse_error& e) {
+            throw JobError(where, 0, std::string(e.description()));
+        }
+    }
+    merge_into(root, t);
+}
+
+class Reader {
+public:
+    Reader(const toml::table& root, const Where& w, fs::path base) : root_(root), w_(w), base_(std::move(base)) {}
+
+    void check_schema() const {
+        for (auto&& [k, v] : root_) {
+            const std::string key(k.str());
+            const auto it = schema().find(key);
+            if (it == schema().end()) {
+                std::set<std::string> tables;
+                for (const auto& [t, _] : schema()) tables.insert(t);
+                throw w_.at(v, "unknown table '" + key + "'" + did_you_mean(key, tables));
+            }
+            if (!v.is_table()) throw w_.at(v, "'" + key + "' must be a table ([" + key + "])");
+            for (auto&& [k2, v2] : *v.as_table()) {
+                const std::string key2(k2.str());
+                if (!it->second.count(key2))
+                    throw w_.at(v2, "unknown key '" + key + "." + key2 + "'" + did_you_mean(key2, it->second));
+            }
+        }
+    }
+
+    const toml::node* get(const char* table, const char* key) const {
+        const toml::node* t = root_.get(table);
+        if (!t || !t->is_table()) return nullptr;
+        return t->as_table()->get(key);
+    }
+    std::string name(const char* table, const char* key) const { return std::string(table) + "." + key; }
+
+    template <class F>
+    void number(const char* table, const char* key, F&& set) const {
+        if (const toml::node* n = get(table, key)) {
+            if (!n->is_number()) throw w_.at(*n, name(table, key) + " must be a number");
+            set(n->value<double>().value(), *n);
+        }
+    }
+    template <class F>
+    void integer(const char* table, const char* key, F&& set) const {
+        if (const toml::node* n = get(table, key)) {
+            if (!n->is_integer()) throw w_.at(*n, name(table, key) + " must be an integer");
+            set(n->value<std::int64_t>().value(), *n);
+        }
+    }
+    void boolean(const char* table, const char* key, bool& out) const {
+        if (const toml::node* n = get(table, key)) {
+            if (!n->is_boolean()) throw w_.at(*n, name(table, key) + " must be true or false");
+            out = n->value<bool>().value();
+        }
+    }
+    void string(const char* table, const char* key, std::string& out) const {
+        if (const toml::node* n = get(table, key)) {
+            if (!n->is_string()) throw w_.at(*n, name(table, key) + " must be a string");
+            out = n->value<std::string>().value();
+        }
+    }
+    std::vector<double> numbers(const toml::node& n, const std::string& what) const {
+        std::vector<double> out;
+        if (n.is_number()) return {n.value<double>().value()};
+        if (!n.is_array()) throw w_.at(n, what + " must be a list of numbers");
+        for (auto&& e : *n.as_array()) {
+            if (!e.is_number()) throw w_.at(e, what + " must hold numbers only");
+            out.push_back(e.value<double>().value());
+        }
+        return out;
+    }
+    template <std::size_t N>
+    void fixed(const char* table, const char* key, std::optional<std::array<double, N>>& out) const {
+        if (const toml::node* n = get(table, key)) {
+            const auto v = numbers(*n, name(table, key));
+            if (v.size() != N)
+                throw w_.at(*n, name(table, key) + " must hold " + std::to_string(N) + " numbers");
+            std::array<double, N> a{};
+            std::copy(v.begin(), v.end(), a.begin());
+            out = a;
+        }
+    }
+    template <std::size_t N>
+    void fixed(const char* table, const char* key, std::array<double, N>& out) const {
+        std::optional<std::array<double, N>> o;
+        fixed(table, key, o);
+        if (o) out = *o;
+    }
+    /// A path relative to the job file's folder; must exist when must_exist.
+    std::string path(const toml::node& n, const std::string& what, bool must_exist) const {
+        if (!n.is_string()) throw w_.at(n, what + " must be a file name (string)");
+        fs::path p(n.value<std::string>().value());
+        if (p.empty()) throw w_.at(n, what + " is empty");
+        if (p.is_relative()) p = base_ / p;
+        if (must_exist && !fs::exists(p)) throw w_.at(n, what + ": file not found: " + p.string());
+        return p.lexically_normal().string();
+    }
+    void spectrum(const char* table, const char* key, SpectrumSpec& out) const {
+        if (const toml::node* n = get(table, key)) {
+            if (n->is_number()) {
+                out.value = n->value<double>().value();
+                out.file.clear();
+                if (!(out.value >= 0)) throw w_.at(*n, name(table, key) + " must be >= 0");
+            } else if (n->is_string()) {
+                out.file = path(*n, name(table, key), true);
+            } else {
+                throw w_.at(*n, name(table, key) + " must be a number or a spectrum file name");
+            }
+        }
+    }
+
+    const toml::table& root_;
+    const Where& w_;
+    fs::path base_;
+};
+
+JobSpec read(const toml::table& root, const Where& w, const fs::path& base) {
+    Reader r(root, w, base);
+    r.check_schema();
+    JobSpec j;
+    j.source = w.job_path;
+    // [scene]
+    const toml::node* objects = r.get("scene", "objects");
+    if (!objects) throw w.at_file("[scene] objects is required (the scene file)");
+    j.scene.objects = r.path(*objects, "scene.objects", true);
+    if (const toml::node* m = r.get("scene", "materials")) {
+        if (m->is_array()) {
+            for (auto&& e : *m->as_array()) j.scene.materials.push_back(r.path(e, "scene.materials", true));
+        } else {
+            j.scene.materials.push_back(r.path(*m, "scene.materials", true));
+        }
+    }
+    r.boolean("scene", "periodic", j.scene.periodic);
+    r.fixed("scene", "tile", j.scene.tile);
+    if (j.scene.tile) {
+        const auto& t = *j.scene.tile;
+        if (!(t[2] > t[0] && t[3] > t[1])) throw w.at(*r.get("scene", "tile"), "scene.tile must be [xmin, ymin, xmax, ymax] with xmax > xmin and ymax > ymin");
+    }
+    // [spectral]
+    const toml::node* bands = r.get("spectral", "bands_nm");
+    const toml::node* rsr = r.get("spectral", "rsr");
+    if (bands && rsr) throw w.at(*rsr, "give either spectral.bands_nm or spectral.rsr, not both");
+    if (bands) {
+        j.spectral.bands_nm = r.numbers(*bands, "spectral.bands_nm");
+        if (j.spectral.bands_nm.empty()) throw w.at(*bands, "spectral.bands_nm is empty: give at least one band");
+        for (double b : j.spectral.bands_nm)
+            if (!(b > 0)) throw w.at(*bands, "spectral.bands_nm: wavelengths must be > 0 nm");
+        if (j.spectral.bands_nm.size() > kMaxBands)
+            throw w.at(*bands, "spectral.bands_nm: at most " + std::to_string(kMaxBands) + " bands per run");
+    } else if (rsr) {
+        j.spectral.rsr = r.path(*rsr, "spectral.rsr", true);
+    } else {
+        throw w.at_file("[spectral] needs bands_nm (impulse bands) or rsr (a response file)");
+    }
+    // [sun]
+    r.number("sun", "zenith_deg", [&](double v, const toml::node& n) {
+        if (!(v >= 0 && v < 90)) throw w.at(n, "sun.zenith_deg must be in [0, 90) degrees (got " + std::to_string(v) + ")");
+        j.sun.zenith_deg = v;
+    });
+    r.number("sun", "azimuth_deg", [&](double v, const toml::node& n) {
+        if (!std::isfinite(v)) throw w.at(n, "sun.azimuth_deg must be finite");
+        j.sun.azimuth_deg = v;
+    });
+    r.number("sun", "half_angle_deg", [&](double v, const toml::node& n) {
+        if (!(v >= 0 && v <= 10)) throw w.at(n, "sun.half_angle_deg must be in [0, 10] degrees (the solar disc is 0.2665)");
+        j.sun.half_angle_deg = v;
+    });
+    r.spectrum("sun", "irradiance", j.sun.irradiance);
+    r.spectrum("sky", "radiance", j.sky.radiance);
+    // [sensor]
+    r.string("sensor", "type", j.sensor.type);
+    if (j.sensor.type != "brf" && j.sensor.type != "perspective" && j.sensor.type != "albedo")
+        throw w.at(*r.get("sensor", "type"), "sensor.type must be brf, perspective or albedo (got '" + j.sensor.type + "')" +
+                                                 did_you_mean(j.sensor.type, {"brf", "perspective", "albedo"}));
+    if (const toml::node* n = r.get("sensor", "view_zenith_deg")) {
+        j.sensor.view_zenith_deg = r.numbers(*n, "sensor.view_zenith_deg");
+        if (j.sensor.view_zenith_deg.empty()) throw w.at(*n, "sensor.view_zenith_deg is empty");
+        for (double v : j.sensor.view_zenith_deg)
+            if (!(v >= 0 && v < 90)) throw w.at(*n, "sensor.view_zenith_deg: zeniths must be in [0, 90) degrees");
+    }
+    if (const toml::node* n = r.get("sensor", "view_azimuth_deg")) {
+        j.sensor.view_azimuth_deg = r.numbers(*n, "sensor.view_azimuth_deg");
+        if (j.sensor.view_azimuth_deg.empty()) throw w.at(*n, "sensor.view_azimuth_deg is empty");
+    }
+    r.fixed("sensor", "target", j.sensor.target);
+    if (j.sensor.target) {
+        const auto& t = *j.sensor.target;
+        if (!(t[2] > t[0] && t[3] > t[1])) throw w.at(*r.get("sensor", "target"), "sensor.target must be [xmin, ymin, xmax, ymax] with positive size");
+    }
+    r.number("sensor", "reference_z", [&](double v, const toml::node&) { j.sensor.reference_z = v; });
+    r.fixed("sensor", "position", j.sensor.position);
+    r.fixed("sensor", "look_at", j.sensor.look_at);
+    r.number("sensor", "fov_deg", [&](double v, const toml::node& n) {
+        if (!(v > 0 && v < 180)) throw w.at(n, "sensor.fov_deg must be in (0, 180)");
+        j.sensor.fov_deg = v;
+    });
+    if (const toml::node* n = r.get("sensor", "pixels")) {
+        const auto v = r.numbers(*n, "sensor.pixels");
+        if (v.size() != 2 || v[0] < 1 || v[1] < 1 || v[0] != std::floor(v[0]) || v[1] != std::floor(v[1]) ||
+            v[0] * v[1] > 1e8)
+            throw w.at(*n, "sensor.pixels must be [width, height], positive integers");
+        j.sensor.pixels = {int(v[0]), int(v[1])};
+    }
+    r.integer("sensor", "samples_per_pixel", [&](std::int64_t v, const toml::node& n) {
+        if (v < 1) throw w.at(n, "sensor.samples_per_pixel must be >= 1");
+        j.sensor.samples_per_pixel = v;
+    });
+    // [sampling]
+    r.integer("sampling", "rays_per_view", [&](std::int64_t v, const toml::node& n) {
+        if (v < 1) throw w.at(n, "sampling.rays_per_view must be >= 1 (got " + std::to_string(v) + ")");
+        if (v > (std::int64_t(1) << 32)) throw w.at(n, "sampling.rays_per_view must be below 2^32");
+        j.sampling.rays_per_view = v;
+    });
+    r.integer("sampling", "max_order", [&](std::int64_t v, const toml::node& n) {
+        if (v < 0 || v > 10000) throw w.at(n, "sampling.max_order must be in [0, 10000] (0 = unlimited)");
+        j.sampling.max_order = int(v);
+    });
+    r.integer("sampling", "branching", [&](std::int64_t v, const toml::node& n) {
+        if (v < 1 || v > 64) throw w.at(n, "sampling.branching must be in [1, 64]");
+        j.sampling.branching = int(v);
+    });
+    r.integer("sampling", "seed", [&](std::int64_t v, const toml::node& n) {
+        if (v < 0) throw w.at(n, "sampling.seed must be >= 0");
+        j.sampling.seed = std::uint64_t(v);
+    });
+    r.number("sampling", "target_rel_error", [&](double v, const toml::node& n) {
+        if (!(v >= 0 && v < 1)) throw w.at(n, "sampling.target_rel_error must be in [0, 1)");
+        j.sampling.target_rel_error = v;
+    });
+    r.integer("sampling", "max_rays_per_view", [&](std::int64_t v, const toml::node& n) {
+        if (v < 0) throw w.at(n, "sampling.max_rays_per_view must be >= 0");
+        j.sampling.max_rays_per_view = v;
+    });
+    r.integer("sampling", "orders_tallied", [&](std::int64_t v, const toml::node& n) {
+        if (v < 0 || v > 32) throw w.at(n, "sampling.orders_tallied must be in [0, 32]");
+        j.sampling.orders_tallied = int(v);
+    });
+    if (j.sampling.branching > 1 && j.sampling.max_order == 0)
+        throw w.at(*r.get("sampling", "branching"),
+                   "sampling.branching > 1 needs a finite sampling.max_order (the ray tree grows as m^order)");
+    // [output]
+    if (const toml::node* n = r.get("output", "json")) j.output.json = r.path(*n, "output.json", false);
+    if (const toml::node* n = r.get("output", "image")) {
+        j.output.image = r.path(*n, "output.image", false);
+        const std::string ext = fs::path(j.output.image).extension().string();
+        if (ext != ".exr" && ext != ".tif" && ext != ".tiff")
+            throw w.at(*n, "output.image must end in .exr, .tif or .tiff (multi-band float images)");
+    }
+    return j;
+}
+
+}  // namespace
+
+JobSpec parse_job(const std::string& toml_text, const std::string& path, const std::vector<std::string>& overrides) {
+    toml::table root;
+    try {
+        root = toml::parse(toml_text, path);
+    } catch (const toml::parse_error& e) {
+        throw JobError(path, int(e.source().begin.line), std::string(e.description()));
+    }
+    Where w{path, {}};
+    for (const auto& ov : overrides) {
+        apply_override(root, ov);
+        const auto eq = ov.find('=');
+        w.overrides[ov.substr(0, eq)] = ov;
+    }
+    fs::path base = fs::path(path).parent_path();
+    if (base.empty()) base = ".";
+    return read(root, w, base);
+}
+
+JobSpec load_job(const std::string& path, const std::vector<std::string>& overrides) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw IoError(path, 0, "cannot open job file");
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    return parse_job(ss.str(), path, overrides);
+}
+
+void validate_job(const JobSpec& j) {
+    const std::string w = j.source.empty() ? "<job>" : j.source;
+    auto fail = [&](const std::string& m) { throw JobError(w, 0, m); };
+    if (j.scene.objects.empty()) fail("scene.objects is required");
+    if (j.spectral.bands_nm.empty() && j.spectral.rsr.empty()) fail("spectral.bands_nm is empty");
+    if (j.spectral.bands_nm.size() > kMaxBands) fail("at most " + std::to_string(kMaxBands) + " bands per run");
+    for (double b : j.spectral.bands_nm)
+        if (!(b > 0)) fail("spectral.bands_nm: wavelengths must be > 0 nm");
+    if (!(j.sun.zenith_deg >= 0 && j.sun.zenith_deg < 90)) fail("sun.zenith_deg must be in [0, 90)");
+    if (!(j.sun.half_angle_deg >= 0 && j.sun.half_angle_deg <= 10)) fail("sun.half_angle_deg must be in [0, 10]");
+    if (j.sun.irradiance.file.empty() && !(j.sun.irradiance.value >= 0)) fail("sun.irradiance must be >= 0");
+    if (j.sky.radiance.file.empty() && !(j.sky.radiance.value >= 0)) fail("sky.radiance must be >= 0");
+    if (j.sensor.type != "brf" && j.sensor.type != "perspective" && j.sensor.type != "albedo")
+        fail("sensor.type must be brf, perspective or albedo");
+    if (j.sensor.view_zenith_deg.empty() || j.sensor.view_azimuth_deg.empty()) fail("sensor view lists are empty");
+    for (double v : j.sensor.view_zenith_deg)
+        if (!(v >= 0 && v < 90)) fail("sensor.view_zenith_deg: zeniths must be in [0, 90)");
+    if (j.sampling.rays_per_view < 1) fail("sampling.rays_per_view must be >= 1");
+    if (j.sampling.branching < 1 || j.sampling.branching > 64) fail("sampling.branching must be in [1, 64]");
+    if (j.sampling.max_order < 0) fail("sampling.max_order must be >= 0");
+    if (j.sampling.branching > 1 && j.sampling.max_order == 0) fail("sampling.branching > 1 needs a finite max_order");
+    if (j.sensor.samples_per_pixel < 1) fail("sensor.samples_per_pixel must be >= 1");
+    if (j.sensor.pixels[0] < 1 || j.sensor.pixels[1] < 1) fail("sensor.pixels must be positive");
+}
+
+std::string job_to_json(const JobSpec& j) {
+    using nlohmann::json;
+    auto spec = [](const SpectrumSpec& s) -> json { return s.file.empty() ? json(s.value) : json(s.file); };
+    json o;
+    o["scene"] = {{"objects", j.scene.objects}, {"materials", j.scene.materials}, {"periodic", j.scene.periodic}};
+    if (j.scene.tile) o["scene"]["tile"] = *j.scene.tile;
+    if (!j.spectral.rsr.empty()) o["spectral"] = {{"rsr", j.spectral.rsr}};
+    else o["spectral"] = {{"bands_nm", j.spectral.bands_nm}};
+    o["sun"] = {{"zenith_deg", j.sun.zenith_deg}, {"azimuth_deg", j.sun.azimuth_deg},
+                {"irradiance", spec(j.sun.irradiance)}, {"half_angle_deg", j.sun.half_angle_deg}};
+    o["sky"] = {{"radiance", spec(j.sky.radiance)}};
+    o["sensor"] = {{"type", j.sensor.type}};
+    if (j.sensor.type == "perspective") {
+        o["sensor"]["position"] = j.sensor.position;
+        o["sensor"]["look_at"] = j.sensor.look_at;
+        o["sensor"]["fov_deg"] = j.sensor.fov_deg;
+        o["sensor"]["pixels"] = j.sensor.pixels;
+        o["sensor"]["samples_per_pixel"] = j.sensor.samples_per_pixel;
+    } else {
+        if (j.sensor.type == "brf") {
+            o["sensor"]["view_zenith_deg"] = j.sensor.view_zenith_deg;
+            o["sensor"]["view_azimuth_deg"] = j.sensor.view_azimuth_deg;
+        }
+        if (j.sensor.target) o["sensor"]["target"] = *j.sensor.target;
+        if (j.sensor.reference_z) o["sensor"]["reference_z"] = *j.sensor.reference_z;
+    }
+    o["sampling"] = {{"rays_per_view", j.sampling.rays_per_view}, {"max_order", j.sampling.max_order},
+                     {"branching", j.sampling.branching}, {"seed", j.sampling.seed},
+                     {"target_rel_error", j.sampling.target_rel_error},
+                     {"max_rays_per_view", j.sampling.max_rays_per_view},
+                     {"orders_tallied", j.sampling.orders_tallied}};
+    o["output"] = {{"json", j.output.json}, {"image", j.output.image}};
+    return o.dump();
+}
+
+}  // namespace ararat::io
