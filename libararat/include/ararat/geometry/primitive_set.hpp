@@ -1,0 +1,186 @@
+#pragma once
+/// \file
+/// The closed set of bounded primitives and its dispatch: one vector per type, a 32-bit
+/// reference (type in the top 3 bits, index in the low 29), and a switch per query. No virtual
+/// calls; the hierarchy stores PrimRefs and calls back here. Planes (infinite) are not part of
+/// the set: the scene keeps them outside the hierarchy.
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <stdexcept>
+#include <utility>
+#include <vector>
+
+#include "ararat/core/bbox.hpp"
+#include "ararat/core/ray.hpp"
+#include "ararat/core/vec.hpp"
+#include "ararat/geometry/cylinder.hpp"
+#include "ararat/geometry/disc.hpp"
+#include "ararat/geometry/ellipsoid.hpp"
+#include "ararat/geometry/sphere.hpp"
+#include "ararat/geometry/spheroid.hpp"
+#include "ararat/geometry/surface.hpp"
+#include "ararat/geometry/triangle.hpp"
+
+namespace ararat {
+
+enum class PrimType : std::uint8_t { triangle, disc, sphere, cylinder, ellipsoid, spheroid };
+inline constexpr int kPrimTypeCount = 6;
+
+/// Type (3 bits) and index within that type's array (29 bits) of one primitive.
+struct PrimRef {
+    std::uint32_t bits = 0;
+    static constexpr std::uint32_t kIndexBits = 29;
+    static constexpr std::uint32_t kIndexMask = (1u << kIndexBits) - 1;
+    static constexpr std::uint32_t kMaxIndex = kIndexMask;
+
+    /// Precondition: index <= kMaxIndex.
+    static constexpr PrimRef make(PrimType type, std::uint32_t index) {
+        return PrimRef{(std::uint32_t(type) << kIndexBits) | (index & kIndexMask)};
+    }
+    constexpr PrimType type() const { return PrimType(bits >> kIndexBits); }
+    constexpr std::uint32_t index() const { return bits & kIndexMask; }
+    friend constexpr bool operator==(PrimRef, PrimRef) = default;
+};
+
+/// Owner of all bounded primitives of one prototype (or of the whole flat scene).
+/// Loading-time calls (add) may throw std::length_error when a type exceeds 2^29 primitives;
+/// the queries never throw or allocate.
+class PrimitiveSet {
+public:
+    /// Call f(primitive) for the primitive p refers to (switch over the closed set).
+    template <class F>
+    auto visit(PrimRef p, F&& f) const -> decltype(f(std::declval<const Triangle&>())) {
+        const std::uint32_t i = p.index();
+        switch (p.type()) {
+            case PrimType::triangle: return f(triangles_[i]);
+            case PrimType::disc: return f(discs_[i]);
+            case PrimType::sphere: return f(spheres_[i]);
+            case PrimType::cylinder: return f(cylinders_[i]);
+            case PrimType::ellipsoid: return f(ellipsoids_[i]);
+            case PrimType::spheroid: break;
+        }
+        return f(spheroids_[i]);
+    }
+
+    PrimRef add(const Triangle& p) {
+        if (!triangle_normals_.empty()) triangle_normals_.push_back(kNoNormals);
+        return push(triangles_, p, PrimType::triangle);
+    }
+    /// Triangle with per-vertex shading normals (any length; interpolated in surface()).
+    PrimRef add(const Triangle& p, const std::array<Vec3r, 3>& vertex_normals) {
+        if (triangle_normals_.empty()) triangle_normals_.assign(triangles_.size(), kNoNormals);
+        triangle_normals_.push_back(vertex_normals);
+        return push(triangles_, p, PrimType::triangle);
+    }
+    PrimRef add(const Disc& p) { return push(discs_, p, PrimType::disc); }
+    PrimRef add(const Sphere& p) { return push(spheres_, p, PrimType::sphere); }
+    PrimRef add(const Cylinder& p) { return push(cylinders_, p, PrimType::cylinder); }
+    PrimRef add(const Ellipsoid& p) { return push(ellipsoids_, p, PrimType::ellipsoid); }
+    PrimRef add(const Spheroid& p) { return push(spheroids_, p, PrimType::spheroid); }
+
+    /// Number of primitives of all types.
+    std::size_t size() const { return refs_.size(); }
+    bool empty() const { return refs_.empty(); }
+    /// The i-th primitive added (0 <= i < size()).
+    PrimRef ref(std::size_t i) const { return refs_[i]; }
+    const std::vector<PrimRef>& refs() const { return refs_; }
+
+    Bbox3<Real> bounds(PrimRef p) const {
+        return visit(p, [](const auto& prim) { return prim.bounds(); });
+    }
+    /// Box of all primitives (empty box if none).
+    Bbox3<Real> bounds() const {
+        Bbox3<Real> b;
+        for (PrimRef p : refs_) b.extend(bounds(p));
+        return b;
+    }
+    /// Closest hit of primitive p in (r.t_min, r.t_max); hit untouched on a miss.
+    bool intersect(PrimRef p, const Ray& r, PrimHit& hit) const {
+        return visit(p, [&](const auto& prim) { return prim.intersect(r, hit); });
+    }
+    bool occluded(PrimRef p, const Ray& r) const {
+        return visit(p, [&](const auto& prim) { return prim.occluded(r); });
+    }
+    /// Phase two for the hit returned by intersect(p, r, hit) with the same ray.
+    SurfaceRecord surface(PrimRef p, const Ray& r, const PrimHit& hit) const {
+        if (p.type() == PrimType::triangle) {
+            const std::uint32_t i = p.index();
+            const Vec3r* n = nullptr;
+            if (!triangle_normals_.empty() && triangle_normals_[i][0] != Vec3r(0))
+                n = triangle_normals_[i].data();
+            return triangles_[i].surface(r, hit, n);
+        }
+        return visit(p, [&](const auto& prim) { return prim.surface(r, hit); });
+    }
+    /// One-sided area (capped cylinders include their caps).
+    double area(PrimRef p) const {
+        return visit(p, [](const auto& prim) { return prim.area(); });
+    }
+    std::uint32_t material(PrimRef p) const {
+        return visit(p, [](const auto& prim) { return prim.material; });
+    }
+    /// Bytes held by the arrays (capacity, not size).
+    std::size_t memory_bytes() const {
+        return bytes(triangles_) + bytes(triangle_normals_) + bytes(discs_) + bytes(spheres_) +
+               bytes(cylinders_) + bytes(ellipsoids_) + bytes(spheroids_) + bytes(refs_);
+    }
+    /// Number of primitives of one type.
+    std::size_t count(PrimType t) const {
+        switch (t) {
+            case PrimType::triangle: return triangles_.size();
+            case PrimType::disc: return discs_.size();
+            case PrimType::sphere: return spheres_.size();
+            case PrimType::cylinder: return cylinders_.size();
+            case PrimType::ellipsoid: return ellipsoids_.size();
+            case PrimType::spheroid: return spheroids_.size();
+        }
+        return 0;
+    }
+    void reserve(PrimType t, std::size_t n) {
+        switch (t) {
+            case PrimType::triangle: triangles_.reserve(n); break;
+            case PrimType::disc: discs_.reserve(n); break;
+            case PrimType::sphere: spheres_.reserve(n); break;
+            case PrimType::cylinder: cylinders_.reserve(n); break;
+            case PrimType::ellipsoid: ellipsoids_.reserve(n); break;
+            case PrimType::spheroid: spheroids_.reserve(n); break;
+        }
+    }
+
+    const std::vector<Triangle>& triangles() const { return triangles_; }
+    /// Per-triangle vertex normals: empty if no triangle has any; otherwise one entry per
+    /// triangle, all-zero for triangles without normals.
+    const std::vector<std::array<Vec3r, 3>>& triangle_normals() const { return triangle_normals_; }
+    const std::vector<Disc>& discs() const { return discs_; }
+    const std::vector<Sphere>& spheres() const { return spheres_; }
+    const std::vector<Cylinder>& cylinders() const { return cylinders_; }
+    const std::vector<Ellipsoid>& ellipsoids() const { return ellipsoids_; }
+    const std::vector<Spheroid>& spheroids() const { return spheroids_; }
+
+private:
+    static constexpr std::array<Vec3r, 3> kNoNormals{};
+
+    template <class T>
+    PrimRef push(std::vector<T>& v, const T& p, PrimType t) {
+        if (v.size() > PrimRef::kMaxIndex)
+            throw std::length_error("too many primitives of one type (limit 2^29)");
+        const PrimRef ref = PrimRef::make(t, std::uint32_t(v.size()));
+        v.push_back(p);
+        refs_.push_back(ref);
+        return ref;
+    }
+    template <class T>
+    static std::size_t bytes(const std::vector<T>& v) { return v.capacity() * sizeof(T); }
+
+    std::vector<Triangle> triangles_;
+    std::vector<std::array<Vec3r, 3>> triangle_normals_;
+    std::vector<Disc> discs_;
+    std::vector<Sphere> spheres_;
+    std::vector<Cylinder> cylinders_;
+    std::vector<Ellipsoid> ellipsoids_;
+    std::vector<Spheroid> spheroids_;
+    std::vector<PrimRef> refs_;
+};
+
+}  // namespace ararat

@@ -1,0 +1,151 @@
+#pragma once
+/// \file
+/// Triangle with the watertight ray test of Woop, Benthin & Wald 2013 ("Watertight ray/triangle
+/// intersection", JCGT 2(1):65-82), including their double-precision fallback for edge
+/// functions that evaluate to zero, and the conservative t > 0 check of pbrt-v4 §6.8.7.
+#include <cmath>
+#include <cstdint>
+#include <utility>
+
+#include "ararat/core/bbox.hpp"
+#include "ararat/core/math.hpp"
+#include "ararat/core/ray.hpp"
+#include "ararat/core/vec.hpp"
+#include "ararat/geometry/precision.hpp"
+#include "ararat/geometry/surface.hpp"
+
+namespace ararat {
+
+namespace detail {
+/// a*d - b*c with a correctly-signed result: in double for float inputs (Woop et al. 2013 §4:
+/// the products of floats are exact in double), Kahan's FMA algorithm for double inputs.
+inline float det2_exact(float a, float d, float b, float c) {
+    return float(double(a) * double(d) - double(b) * double(c));
+}
+inline double det2_exact(double a, double d, double b, double c) {
+    const double w = b * c;
+    const double e = std::fma(-b, c, w);  // exact rounding error of w
+    const double f = std::fma(a, d, -w);
+    return f + e;
+}
+}  // namespace detail
+
+/// A triangle (v0, v1, v2). ng = normalize((v1 - v0) x (v2 - v0)) (right-hand winding); the test
+/// is two-sided (no culling). Storage: 3 vertices + material (40 bytes in float).
+/// PrimHit: t, b0 = barycentric weight of v1, b1 = barycentric weight of v2 (weight of v0 is
+/// 1 - b0 - b1). uv = (b0, b1) of PrimHit, i.e. (weight of v1, weight of v2).
+/// Watertight: along a shared edge (or through a shared vertex) of a mesh whose neighbouring
+/// triangles use bit-identical vertex coordinates, a ray hits at least one of the triangles.
+struct Triangle {
+    Vec3r v0, v1, v2;
+    std::uint32_t material = 0;
+
+    /// nullptr if valid, else "non-finite coordinate" or "zero-area triangle" (collinear
+    /// vertices, checked in double on the Real coordinates that will be traced).
+    static const char* invalid(const Vec3r& v0, const Vec3r& v1, const Vec3r& v2) {
+        if (!detail::finite(v0) || !detail::finite(v1) || !detail::finite(v2))
+            return "non-finite coordinate";
+        const Vec3d e1 = Vec3d(v1) - Vec3d(v0), e2 = Vec3d(v2) - Vec3d(v0);
+        if (length_squared(cross(e1, e2)) == 0) return "zero-area triangle";
+        return nullptr;
+    }
+
+    /// The vertices' box (exact: no arithmetic).
+    Bbox3<Real> bounds() const {
+        Bbox3<Real> b = Bbox3<Real>::from_point(v0);
+        return b.extend(v1).extend(v2);
+    }
+
+    bool intersect(const Ray& r, PrimHit& hit) const {
+        // 1. Permute so that the largest direction component is z; swap x and y when dir.z < 0 to
+        //    keep the winding (Woop et al. §3).
+        const Vec3r ad = abs(r.dir);
+        const int kz = max_dimension(ad);
+        if (!(ad[kz] > 0)) return false;  // zero or NaN direction
+        int kx = kz + 1 == 3 ? 0 : kz + 1;
+        int ky = kx + 1 == 3 ? 0 : kx + 1;
+        if (r.dir[kz] < 0) std::swap(kx, ky);
+        // 2. Shear constants: the ray becomes the +z axis through the origin.
+        const Real sx = r.dir[kx] / r.dir[kz], sy = r.dir[ky] / r.dir[kz], sz = Real(1) / r.dir[kz];
+        const Vec3r a = v0 - r.org, b = v1 - r.org, c = v2 - r.org;
+        const Real ax = a[kx] - sx * a[kz], ay = a[ky] - sy * a[kz];
+        const Real bx = b[kx] - sx * b[kz], by = b[ky] - sy * b[kz];
+        const Real cx = c[kx] - sx * c[kz], cy = c[ky] - sy * c[kz];
+        // 3. Scaled barycentrics (2-D edge functions). Shared edges give exactly negated values.
+        Real u = cx * by - cy * bx;
+        Real v = ax * cy - ay * cx;
+        Real w = bx * ay - by * ax;
+        if (u == 0 || v == 0 || w == 0) {  // on an edge or vertex: decide the sign exactly
+            u = detail::det2_exact(cx, by, cy, bx);
+            v = detail::det2_exact(ax, cy, ay, cx);
+            w = detail::det2_exact(bx, ay, by, ax);
+        }
+        if ((u < 0 || v < 0 || w < 0) && (u > 0 || v > 0 || w > 0)) return false;
+        const Real det = u + v + w;
+        if (det == 0) return false;  // ray parallel to (or inside) the plane
+        // 4. Hit distance (scaled by det).
+        const Real az = sz * a[kz], bz = sz * b[kz], cz = sz * c[kz];
+        const Real t_scaled = u * az + v * bz + w * cz;
+        const Real inv_det = Real(1) / det;
+        const Real t = t_scaled * inv_det;
+        if (!(t > r.t_min && t < r.t_max)) return false;
+        // 5. pbrt-v4 §6.8.7: reject t whose sign rounding could have flipped (hits at t ~ 0
+        //    behind an offset origin).
+        const Real max_zt = max_component(Vec3r{std::abs(az), std::abs(bz), std::abs(cz)});
+        const Real max_xt = max_component(Vec3r{std::abs(ax), std::abs(bx), std::abs(cx)});
+        const Real max_yt = max_component(Vec3r{std::abs(ay), std::abs(by), std::abs(cy)});
+        const Real delta_z = gamma<Real>(3) * max_zt;
+        const Real delta_x = gamma<Real>(5) * (max_xt + max_zt);
+        const Real delta_y = gamma<Real>(5) * (max_yt + max_zt);
+        const Real delta_e =
+            Real(2) * (gamma<Real>(2) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
+        const Real max_e = max_component(Vec3r{std::abs(u), std::abs(v), std::abs(w)});
+        const Real delta_t = Real(3) *
+                             (gamma<Real>(3) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) *
+                             std::abs(inv_det);
+        if (!(t > delta_t)) return false;
+        hit.t = t;
+        hit.b0 = v * inv_det;
+        hit.b1 = w * inv_det;
+        return true;
+    }
+
+    bool occluded(const Ray& r) const {
+        PrimHit h;
+        return intersect(r, h);
+    }
+
+    /// |(v1 - v0) x (v2 - v0)| / 2 in double.
+    double area() const {
+        return 0.5 * length(cross(Vec3d(v1) - Vec3d(v0), Vec3d(v2) - Vec3d(v0)));
+    }
+
+    /// Phase two. The point is v0 + b0 (v1 - v0) + b1 (v2 - v0) evaluated in double, which lies
+    /// on the triangle's plane up to a few double ulps whatever the barycentrics' own error; its
+    /// error bound is that plus the rounding to Real.
+    /// vertex_normals: nullptr, or 3 per-vertex shading normals (any length) interpolated with
+    /// the barycentrics; ns is then flipped into ng's hemisphere (two-sided surfaces) and falls
+    /// back to ng if the interpolation vanishes.
+    SurfaceRecord surface(const Ray& /*r*/, const PrimHit& hit,
+                          const Vec3r* vertex_normals = nullptr) const {
+        const double w1 = hit.b0, w2 = hit.b1, w0 = 1.0 - w1 - w2;
+        const Vec3d p0(v0), e1 = Vec3d(v1) - p0, e2 = Vec3d(v2) - p0;
+        SurfaceRecord s;
+        detail::round_point(p0 + e1 * w1 + e2 * w2, abs(p0) + abs(e1) + abs(e2), 6, s.p, s.p_error);
+        const Vec3d n = cross(e1, e2);
+        s.ng = detail::unit_real(n);
+        s.ns = s.ng;
+        if (vertex_normals) {
+            const Vec3d ni = Vec3d(vertex_normals[0]) * w0 + Vec3d(vertex_normals[1]) * w1 +
+                             Vec3d(vertex_normals[2]) * w2;
+            const double len2 = length_squared(ni);
+            if (len2 > 0 && std::isfinite(len2))
+                s.ns = detail::unit_real(dot(ni, n) < 0 ? -ni : ni);
+        }
+        s.uv = {detail::unit_interval(w1), detail::unit_interval(w2)};
+        s.material = material;
+        return s;
+    }
+};
+
+}  // namespace ararat
