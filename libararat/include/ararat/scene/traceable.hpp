@@ -1,0 +1,300 @@
+#pragma once
+/// \file
+/// The geometry the integrator traces: prototypes (a primitive set + a hierarchy over its
+/// primitives and its instances of other prototypes, nested up to kMaxInstanceDepth levels),
+/// the root prototype, the infinite planes (outside every hierarchy, tested per ray) and the
+/// re-centring offset (file coordinates = traced coordinates + offset).
+///
+/// Implements the integrator's geometry interface (integrator/periodic.hpp): Hit, intersect,
+/// occluded, surface, is_ground, finite_bounds. Queries never allocate or throw and are safe
+/// to call concurrently.
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <stdexcept>
+#include <utility>
+#include <vector>
+
+#include "ararat/accel/bvh.hpp"
+#include "ararat/accel/executor.hpp"
+#include "ararat/accel/instance.hpp"
+#include "ararat/core/bbox.hpp"
+#include "ararat/core/ray.hpp"
+#include "ararat/core/transform.hpp"
+#include "ararat/geometry/plane.hpp"
+#include "ararat/geometry/primitive_set.hpp"
+#include "ararat/geometry/surface.hpp"
+
+namespace ararat {
+
+/// Deepest chain of instances (clone inside clone ...) between the root and a primitive.
+inline constexpr int kMaxInstanceDepth = 8;
+inline constexpr std::uint32_t kNoPrimitive = 0xFFFFFFFFu;
+/// TraceHit::prototype of a hit on an infinite plane (prim = index into planes()).
+inline constexpr std::uint32_t kPlanePrototype = 0xFFFFFFFEu;
+
+/// Which surface a ray hit: the primitive (index into its prototype's PrimitiveSet), the
+/// prototype, and the instance chain from the root: instance[k] indexes the instances of the
+/// prototype reached after k steps (instance[0] is an instance of the root prototype).
+/// prim_hit.t is the ray parameter of the hit (the same in every space: directions are never
+/// renormalised).
+struct TraceHit {
+    PrimHit prim_hit;
+    std::uint32_t prim = kNoPrimitive;
+    std::uint32_t prototype = kNoPrimitive;
+    std::uint32_t depth = 0;
+    std::uint32_t instance[kMaxInstanceDepth] = {};
+    bool is_plane() const { return prototype == kPlanePrototype; }
+};
+
+/// One prototype: primitives in its own (re-centred) frame, instances of other prototypes
+/// placed in that frame, and one hierarchy whose item i < primitives.size() is primitive i and
+/// item primitives.size() + j is instance j.
+struct Prototype {
+    PrimitiveSet primitives;
+    std::vector<accel::Instance> instances;
+    accel::Bvh bvh;
+    Bbox3<Real> bounds;          ///< primitives and instances' world boxes
+    int height = 0;              ///< instance levels below this prototype (0: none)
+    std::size_t rendered_primitives = 0;  ///< primitives including those of all instances
+    std::size_t rendered_instances = 0;   ///< instances at all levels below, expanded
+};
+
+/// What SceneGeometry::assemble takes per prototype: primitives and placed instances.
+struct PrototypeParts {
+    struct Placed {
+        std::uint32_t prototype;   ///< index of an earlier PrototypeParts
+        Transform local_to_parent;  ///< child frame -> this prototype's frame (invertible)
+    };
+    PrimitiveSet primitives;
+    std::vector<Placed> instances;
+};
+
+/// A world-space surface record from a prototype-space one (see accel::Instance). p_error is
+/// the transformed local bound plus the rounding of the transform itself: gamma_3 for the
+/// rounded affine evaluation (pbrt-v4 §6.8.4), raised to gamma_8 because world_to_local, which
+/// rays are moved with, is rounded independently of local_to_world.
+inline SurfaceRecord to_world(const accel::Instance& inst, const SurfaceRecord& s) {
+    const Affine3<Real>& m = inst.local_to_world;
+    SurfaceRecord w = s;
+    w.p = m.point(s.p);
+    for (int i = 0; i < 3; ++i) {
+        const Real a0 = std::abs(m.m[4 * i]), a1 = std::abs(m.m[4 * i + 1]), a2 = std::abs(m.m[4 * i + 2]);
+        const Real transformed = a0 * s.p_error.x + a1 * s.p_error.y + a2 * s.p_error.z;
+        const Real magnitude = a0 * std::abs(s.p.x) + a1 * std::abs(s.p.y) + a2 * std::abs(s.p.z) +
+                               std::abs(m.m[4 * i + 3]);
+        Real e = (Real(1) + gamma<Real>(3)) * transformed + gamma<Real>(8) * magnitude;
+        w.p_error[i] = next_float_up(e);
+    }
+    const Vec3r ng = inst.world_to_local.vector_transposed(s.ng);
+    const Vec3r ns = inst.world_to_local.vector_transposed(s.ns);
+    w.ng = ng / length(ng);
+    w.ns = ns / length(ns);
+    return w;
+}
+
+class SceneGeometry {
+public:
+    using Hit = TraceHit;
+
+    SceneGeometry() = default;
+
+    /// Builds the geometry from prototypes listed children-first (an instance names an earlier
+    /// entry; the last entry is the root unless root is given), infinite planes (traced
+    /// coordinates) and the re-centring offset. Builds every hierarchy, in parallel through exec.
+    /// Throws std::invalid_argument if an instance names a later prototype or the nesting is
+    /// deeper than kMaxInstanceDepth.
+    template <class Exec = accel::SerialExecutor>
+    static SceneGeometry assemble(std::vector<PrototypeParts> parts, std::vector<Plane> planes,
+                                  Vec3d offset, const accel::BvhBuildOptions& options = {},
+                                  const Exec& exec = {});
+
+    /// Closest hit with ray.t_min < t < ray.t_max over planes and the root hierarchy; on a hit
+    /// ray.t_max = t and hit says what was hit. hit is unspecified on a miss.
+    bool intersect(Ray& ray, TraceHit& hit) const {
+        bool found = false;
+        for (std::uint32_t i = 0; i < planes_.size(); ++i) {
+            PrimHit h;
+            if (planes_[i].intersect(ray, h)) {
+                ray.t_max = h.t;
+                hit.prim_hit = h;
+                hit.prim = i;
+                hit.prototype = kPlanePrototype;
+                hit.depth = 0;
+                found = true;
+            }
+        }
+        if (protos_.empty()) return found;
+        std::uint32_t chain[kMaxInstanceDepth];
+        return intersect_in<0>(root_, ray, hit, chain) || found;
+    }
+
+    /// Whether anything lies on the segment (ray.t_min, ray.t_max).
+    bool occluded(const Ray& ray) const {
+        for (const Plane& p : planes_)
+            if (p.occluded(ray)) return true;
+        return !protos_.empty() && occluded_in<0>(root_, ray);
+    }
+
+    /// Phase two in traced (re-centred world) coordinates, for a hit that intersect(ray, hit)
+    /// returned with the same ray origin and direction.
+    SurfaceRecord surface(const Ray& ray, const TraceHit& hit) const {
+        if (hit.is_plane()) return planes_[hit.prim].surface(ray, hit.prim_hit);
+        // Move the ray down the chain exactly as intersect did (same operations, same floats).
+        const accel::Instance* chain[kMaxInstanceDepth];
+        Ray local = ray;
+        std::uint32_t p = root_;
+        for (std::uint32_t k = 0; k < hit.depth; ++k) {
+            chain[k] = &protos_[p].instances[hit.instance[k]];
+            local = accel::to_local(*chain[k], local);
+            p = chain[k]->prototype;
+        }
+        const PrimitiveSet& ps = protos_[p].primitives;
+        SurfaceRecord s = ps.surface(ps.ref(hit.prim), local, hit.prim_hit);
+        for (std::uint32_t k = hit.depth; k-- > 0;) s = to_world(*chain[k], s);
+        return s;
+    }
+
+    /// Ground = an infinite plane (the integrator's `is_ground`).
+    bool is_ground(const TraceHit& hit) const { return hit.is_plane(); }
+
+    /// Bounds of the finite geometry (everything but planes), traced coordinates.
+    Bbox3<Real> bounds() const { return protos_.empty() ? Bbox3<Real>{} : protos_[root_].bounds; }
+    Bbox3<Real> finite_bounds() const { return bounds(); }
+    /// File coordinates = traced coordinates + offset (double).
+    Vec3d offset() const { return offset_; }
+
+    const std::vector<Prototype>& prototypes() const { return protos_; }
+    std::uint32_t root() const { return root_; }
+    const std::vector<Plane>& planes() const { return planes_; }
+
+    /// Primitives stored (sum over prototypes) vs rendered (every instance expanded).
+    std::size_t stored_primitive_count() const {
+        std::size_t n = 0;
+        for (const auto& p : protos_) n += p.primitives.size();
+        return n;
+    }
+    std::size_t instanced_primitive_count() const {
+        return protos_.empty() ? 0 : protos_[root_].rendered_primitives;
+    }
+    /// Instance records stored (sum over prototypes) vs rendered (nested instances expanded).
+    std::size_t instance_count() const {
+        std::size_t n = 0;
+        for (const auto& p : protos_) n += p.instances.size();
+        return n;
+    }
+    std::size_t rendered_instance_count() const {
+        return protos_.empty() ? 0 : protos_[root_].rendered_instances;
+    }
+    std::size_t prototype_count() const { return protos_.size(); }
+    /// Heap bytes of primitives, instances, hierarchies and planes.
+    std::size_t memory_bytes() const {
+        std::size_t n = protos_.capacity() * sizeof(Prototype) + planes_.capacity() * sizeof(Plane);
+        for (const auto& p : protos_)
+            n += p.primitives.memory_bytes() + p.instances.capacity() * sizeof(accel::Instance) +
+                 p.bvh.memory_bytes();
+        return n;
+    }
+    /// Bytes of the hierarchies alone.
+    std::size_t hierarchy_bytes() const {
+        std::size_t n = 0;
+        for (const auto& p : protos_) n += p.bvh.memory_bytes();
+        return n;
+    }
+
+private:
+    template <int D>
+    bool intersect_in(std::uint32_t p, Ray& ray, TraceHit& hit, std::uint32_t* chain) const {
+        const Prototype& pr = protos_[p];
+        const auto np = std::uint32_t(pr.primitives.size());
+        return pr.bvh.intersect(ray, [&](std::uint32_t i, Ray& r) -> bool {
+            if (i < np) {
+                PrimHit h;
+                if (!pr.primitives.intersect(pr.primitives.ref(i), r, h)) return false;
+                r.t_max = h.t;
+                hit.prim_hit = h;
+                hit.prim = i;
+                hit.prototype = p;
+                hit.depth = D;
+                for (int k = 0; k < D; ++k) hit.instance[k] = chain[k];
+                return true;
+            }
+            if constexpr (D < kMaxInstanceDepth) {
+                const accel::Instance& inst = pr.instances[i - np];
+                Ray local = accel::to_local(inst, r);
+                chain[D] = i - np;
+                if (!intersect_in<D + 1>(inst.prototype, local, hit, chain)) return false;
+                r.t_max = local.t_max;
+                return true;
+            } else {
+                return false;  // assemble() rejects deeper nesting
+            }
+        });
+    }
+
+    template <int D>
+    bool occluded_in(std::uint32_t p, const Ray& ray) const {
+        const Prototype& pr = protos_[p];
+        const auto np = std::uint32_t(pr.primitives.size());
+        return pr.bvh.occluded(ray, [&](std::uint32_t i, const Ray& r) -> bool {
+            if (i < np) return pr.primitives.occluded(pr.primitives.ref(i), r);
+            if constexpr (D < kMaxInstanceDepth) {
+                const accel::Instance& inst = pr.instances[i - np];
+                return occluded_in<D + 1>(inst.prototype, accel::to_local(inst, r));
+            } else {
+                return false;
+            }
+        });
+    }
+
+    std::vector<Prototype> protos_;
+    std::vector<Plane> planes_;
+    std::uint32_t root_ = 0;
+    Vec3d offset_{0, 0, 0};
+};
+
+// ---------------------------------------------------------------------------------------------
+
+template <class Exec>
+SceneGeometry SceneGeometry::assemble(std::vector<PrototypeParts> parts, std::vector<Plane> planes,
+                                      Vec3d offset, const accel::BvhBuildOptions& options,
+                                      const Exec& exec) {
+    SceneGeometry g;
+    g.planes_ = std::move(planes);
+    g.offset_ = offset;
+    if (parts.empty()) return g;
+    g.root_ = std::uint32_t(parts.size() - 1);
+    g.protos_.resize(parts.size());
+    // Step 1 (children first): primitives, instances with world boxes, bounds, counts.
+    std::vector<std::vector<Bbox3<Real>>> boxes(parts.size());
+    for (std::size_t k = 0; k < parts.size(); ++k) {
+        Prototype& pr = g.protos_[k];
+        pr.primitives = std::move(parts[k].primitives);
+        pr.rendered_primitives = pr.primitives.size();
+        auto& bx = boxes[k];
+        bx.resize(pr.primitives.size() + parts[k].instances.size());
+        exec.parallel_for(pr.primitives.size(), [&](std::size_t b, std::size_t e) {
+            for (std::size_t i = b; i < e; ++i) bx[i] = pr.primitives.bounds(pr.primitives.ref(i));
+        });
+        for (const auto& pl : parts[k].instances) {
+            if (pl.prototype >= k)
+                throw std::invalid_argument("SceneGeometry::assemble: instance of a later prototype");
+            const Prototype& child = g.protos_[pl.prototype];
+            if (child.height + 1 > kMaxInstanceDepth)
+                throw std::invalid_argument("SceneGeometry::assemble: instances nested deeper than 8");
+            pr.height = std::max(pr.height, child.height + 1);
+            pr.instances.push_back(accel::make_instance(pl.local_to_parent, pl.prototype, child.bounds));
+            bx[pr.primitives.size() + pr.instances.size() - 1] = pr.instances.back().world_bounds;
+            pr.rendered_primitives += child.rendered_primitives;
+            pr.rendered_instances += 1 + child.rendered_instances;
+        }
+        for (const auto& b : bx) pr.bounds.extend(b);
+    }
+    // Step 2: every hierarchy (independent of each other).
+    exec.parallel_for(parts.size(), [&](std::size_t b, std::size_t e) {
+        for (std::size_t k = b; k < e; ++k) g.protos_[k].bvh = accel::Bvh::build(boxes[k], options, exec);
+    });
+    return g;
+}
+
+}  // namespace ararat
