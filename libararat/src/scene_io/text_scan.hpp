@@ -193,6 +193,11 @@ inline std::string read_whole_file(const std::string& path, const std::string& e
     std::error_code ec;
     if (!fs::is_regular_file(path, ec))
         throw IoError(err_file, err_line, "cannot open '" + path + "': not a readable file");
+    // procfs/sysfs/devfs entries look like regular files but may block or never end
+    const std::string canon = fs::weakly_canonical(path, ec).string();
+    for (const char* special : {"/proc/", "/sys/", "/dev/"})
+        if (canon.rfind(special, 0) == 0)
+            throw IoError(err_file, err_line, "refusing to read '" + path + "': not a scene or data file");
     std::ifstream in(path, std::ios::binary);
     if (!in) throw IoError(err_file, err_line, "cannot open '" + path + "'");
     std::string s;
