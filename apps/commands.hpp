@@ -13,6 +13,7 @@ struct GlobalOptions {
 };
 
 using Action = std::function<int()>;
+Action add_info(CLI::App& app, const GlobalOptions& g);  ///< `ararat info` (apps/cmd_info.cpp)
 
 
 /// True when stderr is an interactive terminal (progress bars are drawn only then).

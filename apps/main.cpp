@@ -34,6 +34,7 @@ int main(int argc, char** argv) {
         actions[sub] = adder(*sub, g);
     };
     // ARARAT_SUBCOMMANDS
+    add("info", "counts, bounds, areas by material and memory of a scene file", add_info);
 
     try {
         app.parse(argc, argv);

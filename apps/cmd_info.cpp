@@ -1,0 +1,126 @@
+// `ararat info SCENE [--json] [--materials LIB]...`: counts, bounds, areas by material and memory
+// of a scene file, as read by the extended-Wavefront reader.
+#include <cstdio>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "ararat/io/scene_reader.hpp"
+#include "ararat/io/scene_stats.hpp"
+#include "commands.hpp"
+
+namespace ararat::cli {
+namespace {
+
+struct InfoOptions {
+    std::string scene;
+    bool json = false;
+    bool allow_undefined = false;
+    std::vector<std::string> materials;
+};
+
+nlohmann::json counts_json(const io::PrimitiveCounts& c) {
+    return {{"triangles", c.triangles}, {"discs", c.discs}, {"spheres", c.spheres},
+            {"cylinders", c.cylinders}, {"closed_cylinders", c.closed_cylinders},
+            {"ellipsoids", c.ellipsoids}, {"spheroids", c.spheroids}, {"planes", c.planes},
+            {"dems", c.dems}, {"total", c.total()}};
+}
+
+int run_info(const InfoOptions& o, const GlobalOptions& g) {
+    io::ReadOptions ro;
+    ro.material_libraries = o.materials;
+    ro.require_materials = !o.allow_undefined;
+    const io::SceneDescription d = io::read_scene(o.scene, ro);
+    const io::SceneStats s = io::compute_scene_stats(d);
+    const std::uint64_t prims = s.stored.total();
+    if (o.json) {
+        nlohmann::json j;
+        j["scene"] = o.scene;
+        j["files"] = d.files;
+        j["vertices"] = s.vertices;
+        j["groups"] = s.groups;
+        j["definition_groups"] = s.definition_groups;
+        j["clones"] = s.clones;
+        j["instanced_clones"] = s.instanced_clones;
+        j["stored"] = counts_json(s.stored);
+        j["rendered"] = counts_json(s.rendered);
+        if (s.bounds.empty()) j["bounds"] = nullptr;
+        else j["bounds"] = {{"min", {s.bounds.lo.x, s.bounds.lo.y, s.bounds.lo.z}},
+                            {"max", {s.bounds.hi.x, s.bounds.hi.y, s.bounds.hi.z}}};
+        j["unbounded"] = s.unbounded;
+        j["total_area"] = s.total_area;
+        nlohmann::json mats = nlohmann::json::array();
+        for (const auto& m : s.materials)
+            mats.push_back({{"name", m.name}, {"kind", m.kind}, {"defined", m.defined},
+                            {"primitives", m.primitives}, {"area", m.area}});
+        j["materials"] = mats;
+        j["memory_bytes"] = s.memory_bytes;
+        j["memory_bytes_per_primitive"] = prims ? double(s.memory_bytes) / double(prims) : 0.0;
+        j["notes"] = s.notes;
+        j["warnings"] = d.warnings;
+        std::cout << j.dump(2) << "\n";
+        return 0;
+    }
+    std::ostringstream out;
+    out << std::setprecision(6);
+    out << "scene      " << o.scene << "  (" << s.files << " file" << (s.files == 1 ? "" : "s") << " read)\n";
+    out << "vertices   " << s.vertices << "\n";
+    out << "groups     " << s.groups << " (" << s.definition_groups << " #define), clones " << s.clones
+        << " (" << s.instanced_clones << " instances rendered)\n";
+    out << "primitives          stored      rendered\n";
+    auto row = [&](const char* name, std::uint64_t a, std::uint64_t b) {
+        if (a == 0 && b == 0) return;
+        out << "  " << std::left << std::setw(16) << name << std::right << std::setw(10) << a
+            << std::setw(14) << b << "\n";
+    };
+    row("triangles", s.stored.triangles, s.rendered.triangles);
+    row("discs", s.stored.discs, s.rendered.discs);
+    row("spheres", s.stored.spheres, s.rendered.spheres);
+    row("cylinders", s.stored.cylinders, s.rendered.cylinders);
+    row("closed cylinders", s.stored.closed_cylinders, s.rendered.closed_cylinders);
+    row("ellipsoids", s.stored.ellipsoids, s.rendered.ellipsoids);
+    row("spheroids", s.stored.spheroids, s.rendered.spheroids);
+    row("planes", s.stored.planes, s.rendered.planes);
+    row("dems", s.stored.dems, s.rendered.dems);
+    row("total", s.stored.total(), s.rendered.total());
+    if (s.bounds.empty()) {
+        out << "bounds     (empty)\n";
+    } else {
+        out << "bounds     [" << s.bounds.lo.x << ", " << s.bounds.lo.y << ", " << s.bounds.lo.z << "] .. ["
+            << s.bounds.hi.x << ", " << s.bounds.hi.y << ", " << s.bounds.hi.z << "]"
+            << (s.unbounded ? "  (plus infinite planes)" : "") << "\n";
+    }
+    out << "materials  (rendered primitives, one-sided area)\n";
+    for (const auto& m : s.materials)
+        out << "  " << std::left << std::setw(16) << m.name << std::setw(12) << m.kind << std::right
+            << std::setw(10) << m.primitives << std::setw(16) << m.area << (m.defined ? "" : "  (undefined)") << "\n";
+    out << "  total area " << s.total_area << "\n";
+    out << "memory     " << s.memory_bytes << " bytes";
+    if (prims) out << " (" << double(s.memory_bytes) / double(prims) << " bytes per stored primitive)";
+    out << "\n";
+    for (const auto& n : s.notes) out << "note: " << n << "\n";
+    std::cout << out.str();
+    if (!g.quiet)
+        for (const auto& w : d.warnings) std::cerr << "ararat: warning: " << w << "\n";
+    return 0;
+}
+
+}  // namespace
+
+Action add_info(CLI::App& app, const GlobalOptions& g) {
+    auto o = std::make_shared<InfoOptions>();
+    app.add_option("SCENE", o->scene, "object file (extended Wavefront or plain OBJ)")->required();
+    app.add_flag("--json", o->json, "print the statistics as JSON");
+    app.add_option("--materials", o->materials, "material library to load first (repeatable)")
+        ->allow_extra_args(false);
+    app.add_flag("--allow-undefined-materials", o->allow_undefined,
+                 "accept usemtl names that no library defines (no material range check)");
+    return [o, &g] { return run_info(*o, g); };
+}
+
+}  // namespace ararat::cli
