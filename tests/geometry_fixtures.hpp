@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "ararat/core/frame.hpp"
+#include "ararat/core/ray.hpp"
 #include "ararat/core/rng.hpp"
 #include "ararat/core/sampling.hpp"
 #include "ararat/core/vec.hpp"
@@ -152,6 +153,16 @@ inline std::optional<LD> reference_hit(const Cylinder& cy, const Vec3L& o, const
 /// Signed distance of x from the plane through c with normal n (any length), long double.
 inline LD plane_side(const Vec3L& x, const Vec3L& c, const Vec3L& n) {
     return dot(x - c, n) / std::sqrt(dot(n, n));
+}
+
+/// A Ray (Real) from double origin and direction, built out of line. Tests that build a ray
+/// from doubles and trace it in the same function saw GCC 12.2 -O2/-O3 (SLP vectorizer) use
+/// the unrounded double x, y of the origin in the inlined double-precision primitive code while
+/// the stored float values were rounded (fixed by -fno-tree-slp-vectorize or by this barrier).
+/// Renderer rays come from memory (camera, integrator), like these.
+[[gnu::noinline]] inline Ray make_ray(const Vec3d& o, const Vec3d& d, double t_min = 0,
+                                      double t_max = kInf<double>) {
+    return Ray{Vec3r(o), Vec3r(d), Real(t_min), Real(t_max)};
 }
 
 /// Uniform in [lo, hi).

@@ -31,7 +31,7 @@ void check_vec(const Vec3r& got, const Vec3d& want, double tol) {
 }
 
 Ray ray(Vec3d o, Vec3d d, double t_min = 0, double t_max = kInf<double>) {
-    return Ray{Vec3r(o), Vec3r(d), Real(t_min), Real(t_max)};
+    return make_ray(o, d, t_min, t_max);
 }
 
 bool box_contains(const Bbox3<Real>& b, const Vec3d& p) {
