@@ -14,6 +14,7 @@ struct GlobalOptions {
 
 using Action = std::function<int()>;
 Action add_info(CLI::App& app, const GlobalOptions& g);  ///< `ararat info` (apps/cmd_info.cpp)
+Action add_render(CLI::App& app, const GlobalOptions& g);  ///< `ararat render` (apps/cmd_render.cpp)
 
 
 /// True when stderr is an interactive terminal (progress bars are drawn only then).

@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
     app.name("ararat");
     app.set_version_flag("--version", std::string("ararat ") + ararat::kVersion);
     app.require_subcommand(1);
+    app.fallthrough();  // global options (--quiet) may follow the subcommand
     GlobalOptions g;
     app.add_flag("-q,--quiet", g.quiet, "no progress bar or informational messages");
 
@@ -33,6 +34,7 @@ int main(int argc, char** argv) {
         CLI::App* sub = app.add_subcommand(name, help);
         actions[sub] = adder(*sub, g);
     };
+    add("render", "run a job file (TOML): radiance images, BRF, albedo, with standard errors", add_render);
     // ARARAT_SUBCOMMANDS
     add("info", "counts, bounds, areas by material and memory of a scene file", add_info);
 

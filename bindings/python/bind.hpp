@@ -4,4 +4,5 @@
 
 namespace ararat::python {
 void bind_core(pybind11::module_& m);
+void bind_render(pybind11::module_& m);
 }  // namespace ararat::python

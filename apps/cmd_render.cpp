@@ -1,0 +1,83 @@
+// `ararat render JOB.toml [--set k=v]... [--threads N] [--seed S] [-o result.json]`
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "ararat/io/job.hpp"
+#include "ararat/io/results.hpp"
+#include "commands.hpp"
+
+namespace ararat::cli {
+
+namespace {
+/// A one-line progress bar on stderr, redrawn at most every 0.1 s.
+class ProgressBar {
+public:
+    void operator()(double f) {
+        const auto now = std::chrono::steady_clock::now();
+        std::lock_guard<std::mutex> lock(m_);
+        if (f < 1.0 && now - last_ < std::chrono::milliseconds(100)) return;
+        last_ = now;
+        const int width = 40, filled = int(f * width + 0.5);
+        std::fprintf(stderr, "\r[%s%s] %5.1f%%", std::string(std::size_t(filled), '#').c_str(),
+                     std::string(std::size_t(width - filled), ' ').c_str(), 100.0 * f);
+        if (f >= 1.0) std::fprintf(stderr, "\n");
+        std::fflush(stderr);
+    }
+
+private:
+    std::mutex m_;
+    std::chrono::steady_clock::time_point last_{};
+};
+}  // namespace
+
+Action add_render(CLI::App& app, const GlobalOptions& g) {
+    struct Opts {
+        std::string job;
+        std::vector<std::string> sets;
+        int threads = 0;
+        long long seed = -1;
+        std::string output;
+    };
+    auto o = std::make_shared<Opts>();
+    app.description(
+        "Run a job file (TOML, FORMATS.md §3): reads the scene, traces, writes the results JSON\n"
+        "(every estimate with its standard error) and images. Example:\n"
+        "  ararat render data/examples/plane/job.toml --set sun.zenith_deg=45 -o out.json");
+    app.add_option("job", o->job, "job file (TOML)")->required();
+    app.add_option("--set", o->sets, "override a job field, e.g. --set sampling.rays_per_view=1e5 (repeatable)")
+        ->take_all();
+    app.add_option("--threads", o->threads, "worker threads (default: all cores); results do not depend on it")
+        ->check(CLI::Range(1, 1024));
+    app.add_option("--seed", o->seed, "random seed (same as --set sampling.seed=S)")->check(CLI::NonNegativeNumber);
+    app.add_option("-o,--output", o->output, "results JSON (same as --set output.json=FILE)");
+    return [o, &g]() {
+        std::vector<std::string> sets = o->sets;
+        if (o->seed >= 0) sets.push_back("sampling.seed=" + std::to_string(o->seed));
+        io::JobSpec job = io::load_job(o->job, sets);
+        if (!o->output.empty()) job.output.json = o->output;
+        io::RunOptions ro;
+        ro.threads = o->threads;
+        ProgressBar bar;
+        if (!g.quiet && stderr_is_terminal()) ro.progress = [&bar](double f) { bar(f); };
+        ro.warn = [&g](const std::string& w) {
+            if (!g.quiet) std::cerr << "ararat: warning: " << w << "\n";
+        };
+        const io::RunResult r = io::run_job(job, ro);
+        if (!g.quiet) {
+            std::cerr << "ararat: " << r.views.size() << " view(s), " << r.stats.camera_paths << " camera paths, "
+                      << r.stats.rays_traced + r.stats.shadow_rays << " rays in " << r.stats.seconds << " s ("
+                      << r.stats.threads << " threads)\n";
+            if (!job.output.json.empty()) std::cerr << "ararat: results: " << job.output.json << "\n";
+            if (!job.output.image.empty()) std::cerr << "ararat: image: " << job.output.image << "\n";
+        }
+        if (job.output.json.empty()) std::cout << io::results_to_json(r);
+        return 0;
+    };
+}
+
+}  // namespace ararat::cli

@@ -1,0 +1,316 @@
+// run_job: job -> scene -> materials, bands, illumination, sensor -> render -> results.
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <set>
+
+#include "ararat/core/error.hpp"
+#include "ararat/core/version.hpp"
+#include "ararat/image/image_io.hpp"
+#include "ararat/integrator/periodic.hpp"
+#include "ararat/integrator/render.hpp"
+#include "ararat/io/results.hpp"
+#include "ararat/io/scene_reader.hpp"
+#include "scene_adapter.hpp"
+#include "spectra_files.hpp"
+
+namespace ararat::io {
+namespace {
+
+Tabulated spectrum(const SpectrumSpec& s) {
+    if (!s.file.empty()) return read_spectrum_file(s.file);
+    return Tabulated{{500.0}, {s.value}};
+}
+
+/// Materials of the scene, in the scene's index order. Used materials must be defined and
+/// supported; unused ones become black placeholders.
+MaterialTable make_materials(const SceneDescription& d, const WavebandSet& bands) {
+    std::vector<char> used(d.materials.size(), 0);
+    std::vector<SourceLoc> first_use(d.materials.size());
+    auto mark = [&](const PrimTag& t, SourceLoc l = {}) {
+        if (t.material < used.size() && !used[t.material]) { used[t.material] = 1; first_use[t.material] = l; }
+    };
+    for (const auto& p : d.triangles) mark(p.tag);
+    for (const auto& p : d.discs) mark(p.tag);
+    for (const auto& p : d.spheres) mark(p.tag);
+    for (const auto& p : d.cylinders) mark(p.tag);
+    for (const auto& p : d.ellipsoids) mark(p.tag);
+    for (const auto& p : d.spheroids) mark(p.tag);
+    for (const auto& p : d.planes) mark(p.tag);
+    for (const auto& p : d.dems) mark(p.tag, p.loc);
+    MaterialTable table(bands);
+    for (std::uint32_t i = 0; i < d.materials.size(); ++i) {
+        const MaterialDesc& m = d.materials[i];
+        const std::string where = m.loc.line ? d.location(m.loc) : (d.files.empty() ? "" : d.files[0]);
+        if (!used[i]) {
+            table.add_lambertian(m.name, {}, {}, -1, where);
+            continue;
+        }
+        if (!m.defined)
+            throw JobError(d.files.empty() ? "" : d.files[0], 0,
+                           "material '" + m.name + "' is used by the scene but defined in none of its material "
+                           "libraries (add it to a matlib, or list the library in [scene] materials)");
+        switch (m.kind) {
+            case MaterialDesc::Kind::srm:
+                table.add_lambertian(m.name, m.reflectance, m.transmittance, m.p_transmit, where);
+                break;
+            case MaterialDesc::Kind::transparent: table.add_transparent(m.name); break;
+            case MaterialDesc::Kind::mix: {
+                // A mixture of bi-Lambertian materials is bi-Lambertian with the weighted
+                // spectra (weights normalised to sum 1); evaluated on the union of wavelengths.
+                std::set<double> xs;
+                double wsum = 0;
+                for (std::size_t c = 0; c < m.components.size(); ++c) {
+                    const MaterialDesc& k = d.materials[m.components[c]];
+                    if (k.kind != MaterialDesc::Kind::srm)
+                        throw JobError(where, 0, "material '" + m.name + "': mix components other than srm "
+                                                 "are not supported by the renderer yet");
+                    xs.insert(k.reflectance.x.begin(), k.reflectance.x.end());
+                    xs.insert(k.transmittance.x.begin(), k.transmittance.x.end());
+                    wsum += m.weights[c];
+                }
+                if (!(wsum > 0)) throw JobError(where, 0, "material '" + m.name + "': mix weights sum to zero");
+                Tabulated r, t;
+                for (double x : xs) {
+                    double rv = 0, tv = 0;
+                    for (std::size_t c = 0; c < m.components.size(); ++c) {
+                        const MaterialDesc& k = d.materials[m.components[c]];
+                        rv += m.weights[c] / wsum * (k.reflectance.x.empty() ? 0.0 : k.reflectance(x));
+                        tv += m.weights[c] / wsum * (k.transmittance.x.empty() ? 0.0 : k.transmittance(x));
+                    }
+                    r.x.push_back(x), r.y.push_back(rv);
+                    t.x.push_back(x), t.y.push_back(tv);
+                }
+                table.add_lambertian(m.name, r, t, -1, where);
+                break;
+            }
+            default:
+                throw JobError(where, 0, "material '" + m.name +
+                                             "': rpv, vpd, matmap and bump materials are parsed but not yet "
+                                             "rendered (they come with the reflectance-models work)");
+        }
+    }
+    return table;
+}
+
+ParallelFor tbb_for() {
+    return [](std::size_t n, const std::function<void(std::size_t)>& body) {
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1),
+                          [&](const tbb::blocked_range<std::size_t>& r) {
+                              for (std::size_t i = r.begin(); i != r.end(); ++i) body(i);
+                          },
+                          tbb::simple_partitioner());
+    };
+}
+
+Estimate estimate(const TallyStats& s, const RunningStat& (TallyStats::*f)(std::size_t) const) {
+    Estimate e;
+    for (std::size_t b = 0; b < s.bands(); ++b) {
+        e.value.push_back((s.*f)(b).mean);
+        e.stderr.push_back((s.*f)(b).stderr_mean());
+    }
+    return e;
+}
+
+ViewResult view_result(const TallyStats& s, double zen, double az) {
+    ViewResult v;
+    v.zenith_deg = zen;
+    v.azimuth_deg = az;
+    v.rays = s.samples();
+    v.brf = estimate(s, &TallyStats::total);
+    v.single_uncollided = estimate(s, &TallyStats::uncollided);
+    v.single_collided = estimate(s, &TallyStats::collided);
+    v.multiple = estimate(s, &TallyStats::multiple);
+    for (int k = 0; k < s.orders(); ++k) {
+        Estimate e;
+        for (std::size_t b = 0; b < s.bands(); ++b) {
+            e.value.push_back(s.order(k, b).mean);
+            e.stderr.push_back(s.order(k, b).stderr_mean());
+        }
+        v.by_order.push_back(e);
+    }
+    return v;
+}
+
+template <class G>
+void render(const G& geom, const JobSpec& job, const MaterialTable& mats, const WavebandSet& bands,
+            const Sun& sun, const IsotropicSky& sky, const TargetArea& target, const Vec3d& offset,
+            const RunOptions& opt, RunResult& res) {
+    IntegratorSettings is;
+    is.max_order = job.sampling.max_order;
+    is.branching = job.sampling.branching;
+    is.orders_tallied = job.sampling.orders_tallied > 0 ? job.sampling.orders_tallied
+                        : job.sampling.max_order > 0    ? std::min(job.sampling.max_order, kMaxTalliedOrders)
+                                                        : 10;
+    const PathTracer<G> tracer(geom, mats, sun, is, sky.enabled());
+    const SpectralSetup spec{&bands, &sun, &sky};
+    const ParallelFor pfor = tbb_for();
+    RenderCounts counts;
+    const std::uint64_t seed = job.sampling.seed;
+    if (job.sensor.type == "brf") {
+        const auto views = view_grid(job.sensor.view_zenith_deg, job.sensor.view_azimuth_deg);
+        const std::uint64_t n = std::uint64_t(job.sampling.rays_per_view);
+        const std::uint64_t cap = job.sampling.max_rays_per_view > 0 ? std::uint64_t(job.sampling.max_rays_per_view) : 64 * n;
+        std::vector<TallyStats> acc = render_brf(tracer, spec, views, target, 0, n, n, seed, is.orders_tallied, pfor,
+                                                 counts, opt.progress);
+        // target_rel_error: add rounds of n rays until every BRF's SE / value is small enough
+        std::uint64_t done = n;
+        auto converged = [&] {
+            for (const auto& a : acc)
+                for (std::size_t b = 0; b < bands.size(); ++b) {
+                    const double m = a.total(b).mean, se = a.total(b).stderr_mean();
+                    if (m > 0 && se / m > job.sampling.target_rel_error) return false;
+                }
+            return true;
+        };
+        while (job.sampling.target_rel_error > 0 && done < cap && !converged()) {
+            const std::uint64_t more = std::min(n, cap - done);
+            const auto extra = render_brf(tracer, spec, views, target, done, more, more, seed, is.orders_tallied,
+                                          pfor, counts, opt.progress);
+            for (std::size_t v = 0; v < views.size(); ++v) acc[v].merge(extra[v]);
+            done += more;
+        }
+        if (job.sampling.target_rel_error > 0 && !converged())
+            res.warnings.push_back("target_rel_error " + std::to_string(job.sampling.target_rel_error) +
+                                   " not reached within " + std::to_string(cap) + " rays per view");
+        for (std::size_t v = 0; v < views.size(); ++v)
+            res.views.push_back(view_result(acc[v], views[v].zenith_deg, views[v].azimuth_deg));
+    } else if (job.sensor.type == "albedo") {
+        const TallyStats a = render_albedo(tracer, spec, target, std::uint64_t(job.sampling.rays_per_view), seed,
+                                           is.orders_tallied, pfor, counts, opt.progress);
+        res.albedo = estimate(a, &TallyStats::total);
+        res.views.push_back(view_result(a, 0, 0));
+    } else {
+        const auto& s = job.sensor;
+        const PerspectiveCamera cam = PerspectiveCamera::make(
+            Vec3d{s.position[0], s.position[1], s.position[2]} - offset,
+            Vec3d{s.look_at[0], s.look_at[1], s.look_at[2]} - offset, s.fov_deg, s.pixels[0], s.pixels[1],
+            job.source);
+        const auto pix = render_perspective(tracer, spec, cam, std::uint64_t(s.samples_per_pixel), seed,
+                                            is.orders_tallied, pfor, counts, opt.progress);
+        TallyStats all(bands.size(), is.orders_tallied);
+        const std::size_t nb = bands.size();
+        res.image_width = cam.width;
+        res.image_height = cam.height;
+        res.image_radiance.resize(pix.size() * nb);
+        res.image_stderr.resize(pix.size() * nb);
+        for (std::size_t p = 0; p < pix.size(); ++p) {
+            all.merge(pix[p]);
+            for (std::size_t b = 0; b < nb; ++b) {
+                res.image_radiance[p * nb + b] = float(pix[p].total(b).mean);
+                res.image_stderr[p * nb + b] = float(pix[p].total(b).stderr_mean());
+            }
+        }
+        res.views.push_back(view_result(all, 0, 0));
+    }
+    res.stats.rays_traced = counts.counters.rays;
+    res.stats.shadow_rays = counts.counters.shadow_rays;
+    res.stats.depth_limited = counts.counters.depth_limited;
+    res.stats.camera_paths = counts.samples;
+}
+
+}  // namespace
+
+RunResult run_job(const JobSpec& job, const RunOptions& opt) {
+    validate_job(job);
+    const auto t0 = std::chrono::steady_clock::now();
+    RunResult res;
+    res.version = kVersion;
+    res.job_json = job_to_json(job);
+    res.sensor = job.sensor.type;
+    if (job.sensor.type != "perspective" && !job.output.image.empty())
+        throw JobError(job.source, 0, "output.image is written for sensor.type = \"perspective\" only");
+
+    // 1. Bands and illumination (cheap; errors before the scene is read).
+    WavebandSet bands = job.spectral.rsr.empty() ? WavebandSet::impulses(job.spectral.bands_nm)
+                                                 : read_rsr_file(job.spectral.rsr);
+    for (const auto& b : bands.bands) {
+        res.bands_nm.push_back(b.centre_nm);
+        res.band_names.push_back(b.name);
+    }
+    const Sun sun = Sun::from_angles(job.sun.zenith_deg, job.sun.azimuth_deg, job.sun.half_angle_deg,
+                                     spectrum(job.sun.irradiance));
+    IsotropicSky sky;
+    sky.radiance = spectrum(job.sky.radiance);
+    if (!sun.enabled() && !sky.enabled())
+        throw JobError(job.source, 0, "no light: sun.irradiance and sky.radiance are both zero");
+
+    // 2. Scene and materials.
+    ReadOptions ro;
+    ro.material_libraries = job.scene.materials;
+    const SceneDescription d = read_scene(job.scene.objects, ro);
+    for (const auto& w : d.warnings) res.warnings.push_back(w);
+    const MaterialTable mats = make_materials(d, bands);
+    std::optional<tbb::global_control> limit;
+    if (opt.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, std::size_t(opt.threads));
+    res.stats.threads = opt.threads > 0 ? opt.threads : int(tbb::this_task_arena::max_concurrency());
+    const auto tb = std::chrono::steady_clock::now();
+    const SceneAdapter geom(d);
+    res.stats.build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tb).count();
+    res.stats.scene_primitives = geom.instanced_primitives();
+    res.stats.stored_primitives = geom.stored_primitives();
+    res.stats.memory_bytes = geom.memory_bytes();
+
+    // 3. Tile, reference plane and target (in the re-centred frame of the geometry).
+    const Vec3d off = geom.offset();
+    const Bbox3<Real> fb = geom.finite_bounds();
+    double z_lo = fb.empty() ? 0.0 : double(fb.lo.z) + off.z, z_hi = fb.empty() ? 0.0 : double(fb.hi.z) + off.z;
+    std::optional<double> ground_z = geom.horizontal_ground_z();
+    if (ground_z) { z_lo = std::min(z_lo, *ground_z); z_hi = std::max(z_hi, *ground_z); if (fb.empty()) z_lo = z_hi = *ground_z; }
+    std::array<double, 4> xy;
+    if (job.scene.tile) xy = *job.scene.tile;
+    else if (!fb.empty()) xy = {double(fb.lo.x) + off.x, double(fb.lo.y) + off.y, double(fb.hi.x) + off.x, double(fb.hi.y) + off.y};
+    else if (job.sensor.target) xy = *job.sensor.target;
+    else throw JobError(job.source, 0, "the scene has no finite geometry: give sensor.target (and scene.tile if periodic)");
+    if (job.scene.periodic && !(xy[2] > xy[0] && xy[3] > xy[1]))
+        throw JobError(job.source, 0, "periodic scene: the tile has zero width; give scene.tile");
+    if (job.scene.periodic && geom.has_tilted_plane())
+        throw JobError(job.source, 0, "periodic scene with a non-horizontal infinite plane: it cannot tile");
+    TargetArea target;
+    const auto tg = job.sensor.target ? *job.sensor.target : xy;
+    target.x0 = tg[0] - off.x, target.y0 = tg[1] - off.y, target.x1 = tg[2] - off.x, target.y1 = tg[3] - off.y;
+    target.z_ref = (job.sensor.reference_z ? *job.sensor.reference_z : (ground_z ? *ground_z : z_lo)) - off.z;
+    target.z_start = std::max(z_hi - off.z, target.z_ref);
+
+    // 4. Render.
+    if (job.scene.periodic) {
+        const Tile tile{Real(xy[0] - off.x), Real(xy[1] - off.y), Real(xy[2] - off.x), Real(xy[3] - off.y),
+                        Real(z_lo - off.z), Real(z_hi - off.z)};
+        const PeriodicGeometry<SceneAdapter> pg(geom, tile);
+        render(pg, job, mats, bands, sun, sky, target, off, opt, res);
+    } else {
+        render(geom, job, mats, bands, sun, sky, target, off, opt, res);
+    }
+    res.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (res.stats.depth_limited)
+        res.warnings.push_back(std::to_string(res.stats.depth_limited) + " paths reached the safety depth limit");
+
+    // 5. Outputs: images first, then the JSON that names them.
+    if (!job.output.image.empty()) {
+        image::ImageData im;
+        im.width = res.image_width;
+        im.height = res.image_height;
+        const std::size_t nb = bands.size();
+        for (const auto& n : res.band_names) im.channels.push_back(n);
+        for (const auto& n : res.band_names) im.channels.push_back(n + ".stderr");
+        im.pixels.resize(std::size_t(im.width) * std::size_t(im.height) * 2 * nb);
+        for (std::size_t p = 0; p < std::size_t(im.width) * std::size_t(im.height); ++p)
+            for (std::size_t b = 0; b < nb; ++b) {
+                im.pixels[p * 2 * nb + b] = res.image_radiance[p * nb + b];
+                im.pixels[p * 2 * nb + nb + b] = res.image_stderr[p * nb + b];
+            }
+        image::write_image(job.output.image, im);
+        res.views.front().image = job.output.image;
+    }
+    if (!job.output.json.empty()) write_text_atomic(job.output.json, results_to_json(res));
+    for (const auto& w : res.warnings)
+        if (opt.warn) opt.warn(w);
+    return res;
+}
+
+}  // namespace ararat::io

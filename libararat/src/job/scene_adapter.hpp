@@ -1,0 +1,53 @@
+#pragma once
+// The traced scene as the integrator sees it (integrator/periodic.hpp interface): the
+// SceneGeometry built from a parsed description, plus what the job needs to place sensors.
+#include <cmath>
+#include <optional>
+
+#include "ararat/io/scene_description.hpp"
+#include "ararat/scene/build_geometry.hpp"
+#include "ararat/scene/traceable.hpp"
+#include "tbb_executor.hpp"
+
+namespace ararat::io {
+
+class SceneAdapter {
+public:
+    using Hit = TraceHit;
+    explicit SceneAdapter(const SceneDescription& d) : g_(build_scene_geometry(d, {}, TbbExecutor{})) {}
+
+    bool intersect(Ray& ray, Hit& hit) const { return g_.intersect(ray, hit); }
+    bool occluded(const Ray& ray) const { return g_.occluded(ray); }
+    SurfaceRecord surface(const Ray& ray, const Hit& hit) const { return g_.surface(ray, hit); }
+    /// Infinite planes are the ground (DEMs join them later): light scattered once by them and
+    /// by nothing else is "single uncollided".
+    bool is_ground(const Hit& hit) const { return g_.is_ground(hit); }
+    Bbox3<Real> finite_bounds() const { return g_.finite_bounds(); }
+    /// world = traced + offset (re-centring, DESIGN §3).
+    Vec3d offset() const { return g_.offset(); }
+
+    /// Height (world) of the highest horizontal infinite plane, if any.
+    std::optional<double> horizontal_ground_z() const {
+        std::optional<double> z;
+        for (const auto& p : g_.planes())
+            if (std::abs(p.normal.z) == Real(1) || (p.normal.x == 0 && p.normal.y == 0)) {
+                const double pz = double(p.point.z) + g_.offset().z;
+                z = z ? std::max(*z, pz) : pz;
+            }
+        return z;
+    }
+    bool has_tilted_plane() const {
+        for (const auto& p : g_.planes())
+            if (p.normal.x != 0 || p.normal.y != 0) return true;
+        return false;
+    }
+    std::size_t stored_primitives() const { return g_.stored_primitive_count(); }
+    std::size_t instanced_primitives() const { return g_.instanced_primitive_count(); }
+    std::size_t memory_bytes() const { return g_.memory_bytes(); }
+    const SceneGeometry& geometry() const { return g_; }
+
+private:
+    SceneGeometry g_;
+};
+
+}  // namespace ararat::io

@@ -1,0 +1,235 @@
+// End-to-end validation through run_job (files in, results out): exact answers of
+// VALIDATION.md §1, §4, §6 on scenes written to a temporary folder, determinism across thread
+// counts, spectral bundles against single-band runs, and the honesty of the error bars.
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "ararat/core/error.hpp"
+#include "ararat/core/vec.hpp"
+#include "ararat/io/job.hpp"
+#include "ararat/io/results.hpp"
+#include "catch.hpp"
+
+using namespace ararat;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Scratch {
+    fs::path dir;
+    Scratch() {
+        static int k = 0;
+        dir = fs::temp_directory_path() / ("ararat_render_" + std::to_string(::getpid()) + "_" + std::to_string(k++));
+        fs::create_directories(dir);
+    }
+    ~Scratch() {
+        std::error_code ec;
+        fs::remove_all(dir, ec);
+    }
+    std::string write(const std::string& name, const std::string& text) const {
+        std::ofstream(dir / name) << text;
+        return (dir / name).string();
+    }
+    io::RunResult run(const std::string& job_text, const std::vector<std::string>& sets = {}, int threads = 2) const {
+        const io::JobSpec j = io::load_job(write("job.toml", job_text), sets);
+        io::RunOptions o;
+        o.threads = threads;
+        return io::run_job(j, o);
+    }
+};
+
+/// A square ground mesh [-h, h]^2 at z = 0 of n x n cells, 2 triangles each (shared vertices).
+std::string ground_mesh(int n, double h, const std::string& material) {
+    std::ostringstream s;
+    s.precision(17);
+    s << "usemtl " << material << "\n";
+    for (int j = 0; j <= n; ++j)
+        for (int i = 0; i <= n; ++i) s << "v " << -h + 2 * h * i / n << ' ' << -h + 2 * h * j / n << " 0\n";
+    auto id = [&](int i, int j) { return j * (n + 1) + i + 1; };
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+            s << "f " << id(i, j) << ' ' << id(i + 1, j) << ' ' << id(i + 1, j + 1) << "\n";
+            s << "f " << id(i, j) << ' ' << id(i + 1, j + 1) << ' ' << id(i, j + 1) << "\n";
+        }
+    return s.str();
+}
+
+const char* kBrfJob = R"([scene]
+objects = "scene.obj"
+materials = "m.matlib"
+[spectral]
+bands_nm = [650, 860]
+[sun]
+zenith_deg = 35.0
+azimuth_deg = 20.0
+[sensor]
+type = "brf"
+view_zenith_deg = [0, 30, 60, 80]
+view_azimuth_deg = [20, 200, 290]
+target = [-4, -4, 4, 4]
+[sampling]
+rays_per_view = 4000
+)";
+
+}  // namespace
+
+TEST_CASE("meshed Lambertian plane: BRF = rho exactly, no ray leaks through edges", "[render]") {
+    Scratch s;
+    s.write("m.matlib", "srm soil 0.35\n");
+    s.write("scene.obj", ground_mesh(40, 5.0, "soil"));
+    const io::RunResult r = s.run(kBrfJob);
+    REQUIRE(r.views.size() == 10);
+    for (const auto& v : r.views)
+        for (int b = 0; b < 2; ++b) {
+            INFO("view " << v.zenith_deg << "/" << v.azimuth_deg);
+            CHECK(v.brf.value[std::size_t(b)] == Approx(0.35).epsilon(1e-5));
+            CHECK(v.brf.stderr[std::size_t(b)] < 1e-6);
+        }
+}
+
+TEST_CASE("tilted Lambertian facet: BRF = rho (n.s) / cos(theta_sun)", "[render]") {
+    // A meshed facet tilted by 20 deg towards +x (z = -x tan 20, n = (sin 20, 0, cos 20)),
+    // seen unobstructed from views on its side (VALIDATION §1).
+    Scratch s;
+    s.write("m.matlib", "srm soil 0.5\n");
+    const double a = radians(20.0);
+    std::ostringstream o;
+    o.precision(17);
+    o << "usemtl soil\n";
+    for (double y : {-6.0, 6.0})
+        for (double x : {-6.0, 6.0}) o << "v " << x << ' ' << y << ' ' << -x * std::tan(a) << "\n";
+    o << "f 1 2 4\nf 1 4 3\n";
+    s.write("scene.obj", o.str());
+    const io::RunResult r = s.run(kBrfJob, {"sensor.view_zenith_deg=[0, 30, 50]", "sensor.view_azimuth_deg=[90]",
+                                            "sensor.reference_z=0"});
+    const Vec3d n{std::sin(a), 0, std::cos(a)};
+    const Vec3d sun = direction_from_angles(radians(35.0), radians(20.0));
+    for (const auto& v : r.views) {
+        CHECK(v.brf.value[0] == Approx(0.5 * dot(n, sun) / sun.z).epsilon(1e-5));
+        CHECK(v.brf.stderr[0] < 1e-6);
+    }
+}
+
+TEST_CASE("sensor geometry: a black sphere covers pi r^2 of the target under a white sky", "[render]") {
+    // HDRF with only an isotropic sky: rays missing the sphere see the sky (1), rays hitting it
+    // see black. The sphere's shadow along a view of zenith theta on the horizontal reference
+    // plane is an ellipse of area pi r^2 / cos(theta) (pi r^2 across the view, VALIDATION
+    // §6), so HDRF = 1 - pi r^2 / (A cos theta) while the ellipse stays inside the target.
+    Scratch s;
+    s.write("m.matlib", "srm black 0\n");
+    s.write("scene.obj", "usemtl black\nv 0 0 2\nsph -1 1.5\n");
+    const char* job = R"([scene]
+objects = "scene.obj"
+materials = "m.matlib"
+[spectral]
+bands_nm = [550]
+[sun]
+irradiance = 0.0
+[sky]
+radiance = 1.0
+[sensor]
+type = "brf"
+view_zenith_deg = [0, 40, 60]
+view_azimuth_deg = [0]
+target = [-4, -4, 4, 4]
+reference_z = 2.0
+[sampling]
+rays_per_view = 40000
+)";
+    const io::RunResult r = s.run(job);
+    for (const auto& v : r.views) {
+        const double expect = 1 - kPi * 1.5 * 1.5 / (64.0 * std::cos(radians(v.zenith_deg)));
+        INFO("view " << v.zenith_deg << " hdrf " << v.brf.value[0] << " +- " << v.brf.stderr[0]);
+        // binomial standard error of the hit fraction
+        CHECK(std::abs(v.brf.stderr[0] - std::sqrt(expect * (1 - expect) / 40000)) < 2e-4);
+        CHECK(std::abs(v.brf.value[0] - expect) < 4 * v.brf.stderr[0]);
+    }
+}
+
+TEST_CASE("honest error bars: +-2 SE covers the true value ~95% of the time over seeds", "[render]") {
+    Scratch s;
+    s.write("m.matlib", "srm black 0\n");
+    s.write("scene.obj", "usemtl black\nv 0 0 2\nsph -1 1.5\n");
+    const char* job = R"([scene]
+objects = "scene.obj"
+materials = "m.matlib"
+[spectral]
+bands_nm = [550]
+[sun]
+irradiance = 0.0
+[sky]
+radiance = 1.0
+[sensor]
+type = "brf"
+view_zenith_deg = [30]
+target = [-4, -4, 4, 4]
+reference_z = 2.0
+[sampling]
+rays_per_view = 1000
+)";
+    const double expect = 1 - kPi * 1.5 * 1.5 / (64.0 * std::cos(radians(30.0)));
+    const int seeds = 300;
+    int covered = 0;
+    for (int seed = 1; seed <= seeds; ++seed) {
+        const io::RunResult r = s.run(job, {"sampling.seed=" + std::to_string(seed)}, 1);
+        covered += std::abs(r.views[0].brf.value[0] - expect) < 2 * r.views[0].brf.stderr[0];
+    }
+    // coverage of a 2-sigma interval is 0.954; over 300 seeds its sd is 0.012: [0.90, 0.995]
+    INFO("covered " << covered << " of " << seeds);
+    CHECK(covered >= int(0.90 * seeds));
+    CHECK(covered <= int(0.995 * seeds));
+}
+
+TEST_CASE("determinism: bitwise identical results with 1 and 2 threads", "[render]") {
+    Scratch s;
+    s.write("m.matlib", "srm soil 0.2\nsrm leaf 0.4 0.45\n");
+    std::ostringstream o;
+    o << "v 0 0 1\nv 0 0 0\nusemtl soil\nplane -2 -1\nusemtl leaf\n";
+    for (int i = 0; i < 400; ++i)
+        o << "v " << (i * 37 % 100) / 25.0 - 2 << ' ' << (i * 61 % 100) / 25.0 - 2 << ' ' << 0.3 + (i % 17) * 0.1
+          << "\nv " << std::sin(i) << ' ' << std::cos(i * 0.7) << " 1\ndisc -2 -1 0.15\n";
+    s.write("scene.obj", o.str());
+    const auto a = s.run(kBrfJob, {"scene.periodic=true", "scene.tile=[-2,-2,2,2]", "sensor.target=[-2,-2,2,2]"}, 1);
+    const auto b = s.run(kBrfJob, {"scene.periodic=true", "scene.tile=[-2,-2,2,2]", "sensor.target=[-2,-2,2,2]"}, 2);
+    REQUIRE(a.views.size() == b.views.size());
+    for (std::size_t v = 0; v < a.views.size(); ++v) {
+        CHECK(a.views[v].brf.value == b.views[v].brf.value);
+        CHECK(a.views[v].brf.stderr == b.views[v].brf.stderr);
+        CHECK(a.views[v].multiple.value == b.views[v].multiple.value);
+    }
+    CHECK(a.views[1].multiple.value[0] > 0);
+    CHECK(a.stats.rays_traced == b.stats.rays_traced);
+}
+
+TEST_CASE("spectral bundle of N bands = N single-band runs", "[render]") {
+    // With per-band materials and the same seed, a band's path is the same geometric path in
+    // both runs as long as no decision depends on the other bands: max_order > 0 (no Russian
+    // roulette on the bundle's largest band) and equal P_T.
+    Scratch s;
+    s.write("m.matlib", "srm soil 0.2\nsrm leaf leaf.dat 0.5\n");
+    s.write("leaf.dat", "600 0.05 0.04\n700 0.1 0.08\n800 0.45 0.4\n900 0.5 0.42\n");
+    std::ostringstream o;
+    o << "v 0 0 1\nv 0 0 0\nusemtl soil\nplane -2 -1\nusemtl leaf\n";
+    for (int i = 0; i < 300; ++i)
+        o << "v " << (i * 37 % 100) / 25.0 - 2 << ' ' << (i * 61 % 100) / 25.0 - 2 << ' ' << 0.3 + (i % 13) * 0.1
+          << "\nv " << std::sin(i) << ' ' << std::cos(i * 0.7) << " 1\ndisc -2 -1 0.15\n";
+    s.write("scene.obj", o.str());
+    const std::vector<std::string> common{"scene.periodic=true", "scene.tile=[-2,-2,2,2]",
+                                          "sensor.target=[-2,-2,2,2]", "sampling.max_order=5"};
+    auto with = [&](std::vector<std::string> extra) {
+        extra.insert(extra.end(), common.begin(), common.end());
+        return extra;
+    };
+    const auto both = s.run(kBrfJob, with({"spectral.bands_nm=[650, 860]"}));
+    const auto red = s.run(kBrfJob, with({"spectral.bands_nm=[650]"}));
+    const auto nir = s.run(kBrfJob, with({"spectral.bands_nm=[860]"}));
+    for (std::size_t v = 0; v < both.views.size(); ++v) {
+        CHECK(both.views[v].brf.value[0] == Approx(red.views[v].brf.value[0]).epsilon(1e-6));
+        CHECK(both.views[v].brf.value[1] == Approx(nir.views[v].brf.value[0]).epsilon(1e-6));
+        CHECK(both.views[v].multiple.value[1] == Approx(nir.views[v].multiple.value[0]).epsilon(1e-6));
+    }
+}
