@@ -81,8 +81,8 @@ inline SurfacePoint param(const Triangle& t, double b1, double b2) {
 
 // ---- independent long-double references: smallest root t > t_min of the exact shape --------
 
-inline Vec3L L3(const Vec3r& v) { return {LD(v.x), LD(v.y), LD(v.z)}; }
-inline Vec3L L3(const Vec3d& v) { return {LD(v.x), LD(v.y), LD(v.z)}; }
+template <class T>
+inline Vec3L L3(const Vec3<T>& v) { return {LD(v.x), LD(v.y), LD(v.z)}; }
 
 /// Roots of A t^2 + B t + C = 0 by the textbook formula in long double.
 inline int quad_ld(LD A, LD B, LD C, LD& t0, LD& t1) {

@@ -34,9 +34,13 @@ Ray ray(Vec3d o, Vec3d d, double t_min = 0, double t_max = kInf<double>) {
     return make_ray(o, d, t_min, t_max);
 }
 
+// The test's own sample points carry ~1e-16 relative rounding: in double tracing mode (no
+// outward rounding to float) allow a few double ulps of them.
 bool box_contains(const Bbox3<Real>& b, const Vec3d& p) {
-    for (int i = 0; i < 3; ++i)
-        if (!(double(b.lo[i]) <= p[i] && p[i] <= double(b.hi[i]))) return false;
+    for (int i = 0; i < 3; ++i) {
+        const double slack = sizeof(Real) == 8 ? 8 * kMachineEps<double> * (std::abs(p[i]) + 1) : 0.0;
+        if (!(double(b.lo[i]) - slack <= p[i] && p[i] <= double(b.hi[i]) + slack)) return false;
+    }
     return true;
 }
 
@@ -445,7 +449,7 @@ TEST_CASE("bounds contain every surface point and are tight", "[geometry]") {
     int outside = 0;
     for (int i = 0; i < 20000; ++i) {
         const double phi = kTwoPi * rng.next_double();
-        const Vec3d p = Vec3d(d.centre) + (dfr.s * std::cos(phi) + dfr.t * std::sin(phi)) * 0.7;
+        const Vec3d p = Vec3d(d.centre) + (dfr.s * std::cos(phi) + dfr.t * std::sin(phi)) * double(d.radius);
         outside += !box_contains(db, p);
     }
     CHECK(outside == 0);

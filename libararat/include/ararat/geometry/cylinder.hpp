@@ -51,8 +51,8 @@ struct Cylinder {
         Vec3d e;
         for (int i = 0; i < 3; ++i) e[i] = r * std::sqrt(std::max(0.0, 1.0 - a[i] * a[i]));
         const Bbox3<double> box{min(b, t) - e, max(b, t) + e};
-        return detail::real_box_outward(box, (abs(b) + abs(t)) * gamma<double>(2) +
-                                                 Vec3d(r * gamma<double>(8)));
+        return detail::real_box_outward(box, (abs(b) + abs(t)) * gamma<double>(4) +
+                                                 Vec3d(r * gamma<double>(16)));
     }
 
     bool intersect(const Ray& r, PrimHit& hit) const {

@@ -48,7 +48,7 @@ struct Disc {
         Vec3d e;
         for (int i = 0; i < 3; ++i) e[i] = r * std::sqrt(std::max(0.0, 1.0 - n[i] * n[i]));
         return detail::real_box_outward({c - e, c + e},
-                                        abs(c) * gamma<double>(2) + Vec3d(r * gamma<double>(8)));
+                                        abs(c) * gamma<double>(4) + Vec3d(r * gamma<double>(16)));
     }
 
     bool intersect(const Ray& r, PrimHit& hit) const {
