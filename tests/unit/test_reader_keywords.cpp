@@ -117,7 +117,7 @@ TEST_CASE("reader: built-in materials and the default material", "[reader][mater
     CHECK(d.triangles[2].tag.material == 1);
     CHECK(d.triangles[3].tag.material == 0);
     int default_warnings = 0;
-    for (const auto& w : d.warnings) default_warnings += w.find("before any 'usemtl'") != std::string::npos;
+    for (const auto& w : d.warnings) default_warnings += w.find("no 'usemtl' in effect") != std::string::npos;
     CHECK(default_warnings == 1);
     CHECK(d.warnings[0].rfind("t.obj:4: ", 0) == 0);
 }

@@ -177,7 +177,7 @@ private:
     PrimTag tag(const FileCtx& c) {
         if (material_ == kNone) {
             if (!warned_default_material_)
-                warn(c, "primitive before any 'usemtl': it gets the built-in WHITE (reflectance 1)");
+                warn(c, "no 'usemtl' in effect (none yet, or none at this box level): the primitive gets the built-in WHITE (reflectance 1)");
             warned_default_material_ = true;
             return {0, group_};
         }

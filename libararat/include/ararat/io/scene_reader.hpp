@@ -10,7 +10,8 @@
 ///
 /// Semantics decided here (see also scene_description.hpp):
 /// - Materials: SceneDescription::materials[0] is the built-in WHITE (srm, rho = 1) and [1] is
-///   TRANSPARENT; they always exist. A primitive before any `usemtl` gets WHITE, with one warning.
+///   TRANSPARENT; they always exist. A primitive with no `usemtl` in effect (none yet, or none at
+///   its box level since an outer box closed) gets WHITE, with one warning per scene.
 ///   A name defined twice keeps its first definition (warning), so libraries given in
 ///   ReadOptions::material_libraries (loaded first) take precedence over the object's `mtllib`.
 ///   The same library file loaded twice is read once.
