@@ -101,6 +101,8 @@ TEST_CASE("reader: CRLF, comments anywhere, blank lines, long lines", "[reader]"
     CHECK(d.triangles.size() == 1);
     // last line without a newline
     CHECK(parse(tri_vertices() + "f 1 2 3").triangles.size() == 1);
+    // a UTF-8 byte-order mark (Windows exports)
+    CHECK(parse("\xEF\xBB\xBF" + tri_vertices() + "f 1 2 3\n").triangles.size() == 1);
 }
 
 TEST_CASE("reader: built-in materials and the default material", "[reader][materials]") {

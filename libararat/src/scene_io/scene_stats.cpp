@@ -202,7 +202,8 @@ public:
             s.rendered = content_[0];
             s.instanced_clones = clone_content_[0];
         }
-        const std::uint64_t work = sat_add(s.rendered.total(), s.instanced_clones);
+        // traversal work: primitives, clone instances and group instances visited
+        const std::uint64_t work = sat_add(sat_add(s.rendered.total(), s.instanced_clones), group_visits_[0]);
         if (root_rendered) {
             if (work <= budget) exact(s);
             else memoized(s);
@@ -272,6 +273,7 @@ private:
         const std::size_t G = d_.groups.size();
         content_.assign(G, {});
         clone_content_.assign(G, 0);
+        group_visits_.assign(G, 0);
         for (std::uint32_t g : order_) {
             PrimitiveCounts c;
             c.triangles = own(kTri, g);
@@ -283,7 +285,7 @@ private:
             c.spheroids = own(kSpheroid, g);
             c.planes = own(kPlane, g);
             c.dems = own(kDem, g);
-            std::uint64_t clones = 0;
+            std::uint64_t clones = 0, visits = 1;
             auto add = [&](const PrimitiveCounts& o) {
                 c.triangles = sat_add(c.triangles, o.triangles);
                 c.discs = sat_add(c.discs, o.discs);
@@ -299,14 +301,17 @@ private:
                 if (!d_.groups[ch].is_definition) {
                     add(content_[ch]);
                     clones = sat_add(clones, clone_content_[ch]);
+                    visits = sat_add(visits, group_visits_[ch]);
                 }
             for (std::uint32_t k = ix_.clone_offset[g]; k < ix_.clone_offset[g + 1]; ++k) {
                 const std::uint32_t t = d_.clones[ix_.clone_items[k]].target;
                 add(content_[t]);
                 clones = sat_add(clones, sat_add(1, clone_content_[t]));
+                visits = sat_add(visits, group_visits_[t]);
             }
             content_[g] = c;
             clone_content_[g] = clones;
+            group_visits_[g] = visits;
         }
     }
     std::uint64_t own(int type, std::uint32_t g) const { return ix_.offset[type][g + 1] - ix_.offset[type][g]; }
@@ -458,6 +463,7 @@ private:
     std::vector<std::uint32_t> order_;
     std::vector<PrimitiveCounts> content_;
     std::vector<std::uint64_t> clone_content_;
+    std::vector<std::uint64_t> group_visits_;  ///< group instances visited when rendering g
     std::vector<double> mat_area_;
     std::vector<std::uint64_t> mat_count_;
 };

@@ -22,9 +22,12 @@ namespace ararat::io::detail {
 inline bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; }
 
 /// Splits text into lines ('\n'; a trailing '\r' is dropped); counts 1-based line numbers.
+/// A UTF-8 byte-order mark at the start (Windows exports) is skipped.
 class LineScanner {
 public:
-    explicit LineScanner(std::string_view text) : text_(text) {}
+    explicit LineScanner(std::string_view text) : text_(text) {
+        if (text_.substr(0, 3) == "\xEF\xBB\xBF") pos_ = 3;
+    }
     bool next(std::string_view& line) {
         if (pos_ >= text_.size()) return false;
         const char* b = text_.data() + pos_;
