@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
     };
     add("render", "run a job file (TOML): radiance images, BRF, albedo, with standard errors", add_render);
     // ARARAT_SUBCOMMANDS
+    add("bench", "benchmark the acceleration structure (build, memory, rays/s; JSON lines)", add_bench);
     add("info", "counts, bounds, areas by material and memory of a scene file", add_info);
 
     try {

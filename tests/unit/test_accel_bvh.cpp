@@ -251,7 +251,11 @@ TEST_CASE("bvh: parallel build gives the same tree as the serial build", "[accel
     const accel::Bvh a = accel::Bvh::build(boxes, o);
     const accel::Bvh b = accel::Bvh::build(boxes, o, TbbExecutor{});
     REQUIRE(a.node_count() == b.node_count());
-    CHECK(std::memcmp(a.nodes().data(), b.nodes().data(), a.node_count() * sizeof(accel::BvhNode)) == 0);
+    bool same = true;
+    for (std::size_t i = 0; i < a.node_count(); ++i)
+        same = same && std::memcmp(a.nodes()[i].bounds, b.nodes()[i].bounds, sizeof a.nodes()[i].bounds) == 0 &&
+               std::memcmp(a.nodes()[i].child, b.nodes()[i].child, sizeof a.nodes()[i].child) == 0;
+    CHECK(same);
     CHECK(std::equal(a.primitive_indices().begin(), a.primitive_indices().end(),
                      b.primitive_indices().begin()));
     CHECK(a.bounds() == bounds_of(boxes));

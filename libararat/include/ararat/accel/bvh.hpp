@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <span>
 #include <utility>
 #include <vector>
@@ -92,6 +93,7 @@ private:
     }
     std::uint32_t new_node() {
         BvhNode n;
+        std::memset(static_cast<void*>(&n), 0, sizeof n);  // padding too: trees compare bytewise
         for (int s = 0; s < kBvhWidth; ++s) {
             for (int r = 0; r < 6; r += 2) {
                 n.bounds[r][s] = kInf<Real>;
@@ -219,11 +221,16 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf) const {
                 }
                 // Several: push all, sort the pushed run by decreasing entry (nearest on top).
                 const int base = sp;
-                stack[sp++] = {n.child[first], t_entry[first]};
+                auto push = [&](int i) {
+                    const NodeRef c = n.child[i];
+                    if (!is_leaf(c)) __builtin_prefetch(&nodes_[c]);  // no header: a GCC/Clang builtin
+                    stack[sp++] = {c, t_entry[i]};
+                };
+                push(first);
                 do {
                     const int i = std::countr_zero(mask);
                     mask &= mask - 1;
-                    stack[sp++] = {n.child[i], t_entry[i]};
+                    push(i);
                 } while (mask != 0);
                 if constexpr (Closest) {
                     for (int i = base + 1; i < sp; ++i) {  // insertion sort of <= kBvhWidth

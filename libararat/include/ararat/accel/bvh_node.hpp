@@ -51,8 +51,9 @@ enum BoundsRow : int { kLoX = 0, kHiX, kLoY, kHiY, kLoZ, kHiZ };
 
 /// kBvhWidth children: boxes (float in tracing precision, copied exactly from the builder's
 /// boxes, never rounded inward) and references. Unused slots have an empty box (lo = +inf,
-/// hi = -inf), which no ray can enter, and the reference kEmptySlot.
-struct alignas(sizeof(Real) * kBvhWidth) BvhNode {
+/// hi = -inf), which no ray can enter, and the reference kEmptySlot. Cache-line aligned: a
+/// float node is 112 bytes padded to 128 (exactly two lines instead of straddling three).
+struct alignas(64) BvhNode {
     Real bounds[6][kBvhWidth];
     NodeRef child[kBvhWidth];
 };

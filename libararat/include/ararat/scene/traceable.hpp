@@ -247,6 +247,45 @@ private:
         });
     }
 
+    /// Rebuilds pr's primitive set and instance list in the hierarchy's leaf order and renames
+    /// the leaves' items accordingly (primitives stay before instances).
+    static void reorder_to_leaf_order(Prototype& pr) {
+        const auto leaf_items = pr.bvh.primitive_indices();
+        const auto np = std::uint32_t(pr.primitives.size());
+        std::vector<std::uint32_t> new_index(np + pr.instances.size(), kNoPrimitive);
+        PrimitiveSet ps;
+        for (int t = 0; t < kPrimTypeCount; ++t) ps.reserve(PrimType(t), pr.primitives.count(PrimType(t)));
+        std::vector<accel::Instance> inst;
+        inst.reserve(pr.instances.size());
+        const auto& normals = pr.primitives.triangle_normals();
+        for (std::uint32_t item : leaf_items) {
+            if (item < np) {
+                new_index[item] = std::uint32_t(ps.size());
+                const PrimRef r = pr.primitives.ref(item);
+                if (r.type() == PrimType::triangle && !normals.empty() && normals[r.index()][0] != Vec3r(0))
+                    ps.add(pr.primitives.triangles()[r.index()], normals[r.index()]);
+                else
+                    pr.primitives.visit(r, [&](const auto& prim) { ps.add(prim); });
+            } else {
+                new_index[item] = np + std::uint32_t(inst.size());
+                inst.push_back(pr.instances[item - np]);
+            }
+        }
+        // Items the hierarchy left out (empty boxes) keep their data at the end.
+        for (std::uint32_t i = 0; i < new_index.size(); ++i) {
+            if (new_index[i] != kNoPrimitive) continue;
+            if (i < np) {
+                new_index[i] = std::uint32_t(ps.size());
+                pr.primitives.visit(pr.primitives.ref(i), [&](const auto& prim) { ps.add(prim); });
+            } else {
+                inst.push_back(pr.instances[i - np]);
+            }
+        }
+        pr.primitives = std::move(ps);
+        pr.instances = std::move(inst);
+        pr.bvh.remap_primitives(new_index);
+    }
+
     std::vector<Prototype> protos_;
     std::vector<Plane> planes_;
     std::uint32_t root_ = 0;
@@ -290,9 +329,14 @@ SceneGeometry SceneGeometry::assemble(std::vector<PrototypeParts> parts, std::ve
         }
         for (const auto& b : bx) pr.bounds.extend(b);
     }
-    // Step 2: every hierarchy (independent of each other).
+    // Step 2: every hierarchy (independent of each other); then primitives and instances are
+    // stored in leaf order, so that neighbouring leaves touch neighbouring memory.
     exec.parallel_for(parts.size(), [&](std::size_t b, std::size_t e) {
-        for (std::size_t k = b; k < e; ++k) g.protos_[k].bvh = accel::Bvh::build(boxes[k], options, exec);
+        for (std::size_t k = b; k < e; ++k) {
+            Prototype& pr = g.protos_[k];
+            pr.bvh = accel::Bvh::build(boxes[k], options, exec);
+            reorder_to_leaf_order(pr);
+        }
     });
     return g;
 }

@@ -1,0 +1,342 @@
+// `ararat bench`: hierarchy build and ray-tracing throughput of SceneGeometry on a scene file, a
+// plain OBJ or a synthetic canopy. stdout: one JSON object per line (types "scene", "build",
+// "trace"); tests/bench/yardstick_embree.cpp prints the same lines for Embree on the same rays,
+// and scripts/bench puts them side by side (tests/bench/README.md).
+//
+// Ray file (little-endian): char[8] "CBRAYS1\0", uint32 version = 1, uint32 query (0 closest,
+// 1 occlusion), uint64 count, then per ray float32 ox oy oz tnear dx dy dz tfar (file
+// coordinates). Hit file: "CBHITS1\0", same header, then per ray float32 t, uint32 prim
+// (0xFFFFFFFF = miss), float32 u, float32 v.
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <limits>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "ararat/core/error.hpp"
+#include "ararat/core/rng.hpp"
+#include "ararat/io/scene_reader.hpp"
+#include "ararat/scene/build_geometry.hpp"
+#include "ararat/scene/synthetic.hpp"
+#include "ararat/scene/traceable.hpp"
+#include "commands.hpp"
+
+namespace ararat::cli {
+namespace {
+
+struct BenchTbbExecutor {
+    template <class F, class G>
+    void parallel_invoke(F&& f, G&& g) const {
+        tbb::parallel_invoke(f, g);
+    }
+    template <class F>
+    void parallel_for(std::size_t n, F&& body) const {
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n),
+                          [&](const tbb::blocked_range<std::size_t>& r) { body(r.begin(), r.end()); });
+    }
+};
+
+struct FileRay {
+    float ox, oy, oz, tnear, dx, dy, dz, tfar;
+};
+static_assert(sizeof(FileRay) == 32);
+struct FileHit {
+    float t;
+    std::uint32_t prim;
+    float u, v;
+};
+static_assert(sizeof(FileHit) == 16);
+
+struct RaySet {
+    std::string name;
+    std::uint32_t query = 0;  // 0 closest, 1 occlusion
+    std::vector<FileRay> rays;
+};
+
+void write_header(std::ofstream& os, const char* magic, std::uint32_t query, std::uint64_t count) {
+    char m[8] = {};
+    std::memcpy(m, magic, 7);
+    const std::uint32_t version = 1;
+    os.write(m, 8);
+    os.write(reinterpret_cast<const char*>(&version), 4);
+    os.write(reinterpret_cast<const char*>(&query), 4);
+    os.write(reinterpret_cast<const char*>(&count), 8);
+}
+
+void write_rays(const std::string& path, const RaySet& s) {
+    std::ofstream os(path, std::ios::binary);
+    if (!os) throw IoError(path, 0, "cannot write");
+    write_header(os, "CBRAYS1", s.query, s.rays.size());
+    os.write(reinterpret_cast<const char*>(s.rays.data()), std::streamsize(s.rays.size() * sizeof(FileRay)));
+    if (!os) throw IoError(path, 0, "write failed");
+}
+
+bool read_rays(const std::string& path, const std::string& name, RaySet& s) {
+    std::ifstream is(path, std::ios::binary);
+    if (!is) return false;
+    char m[8];
+    std::uint32_t version = 0;
+    std::uint64_t count = 0;
+    is.read(m, 8);
+    is.read(reinterpret_cast<char*>(&version), 4);
+    is.read(reinterpret_cast<char*>(&s.query), 4);
+    is.read(reinterpret_cast<char*>(&count), 8);
+    if (!is || std::memcmp(m, "CBRAYS1", 8) != 0 || version != 1 || s.query > 1)
+        throw IoError(path, 0, "not a CBRAYS1 version 1 ray file");
+    s.name = name;
+    s.rays.resize(count);
+    is.read(reinterpret_cast<char*>(s.rays.data()), std::streamsize(count * sizeof(FileRay)));
+    if (!is) throw IoError(path, 0, "truncated ray file");
+    return true;
+}
+
+/// Ray sets over the finite box b (file coordinates): nadir = orthographic grid looking down;
+/// incoherent = uniform origins in the box, uniform directions; shadow = uniform origins
+/// towards the sun (zenith 30 deg, azimuth 45 deg), occlusion query.
+RaySet make_rays(const std::string& name, const Bbox3<double>& b, std::size_t n, std::uint64_t seed) {
+    RaySet s;
+    s.name = name;
+    s.rays.reserve(n);
+    const Vec3d lo = b.lo, ext = b.diagonal();
+    const float inf = std::numeric_limits<float>::infinity();
+    if (name == "nadir") {
+        const auto side = std::size_t(std::ceil(std::sqrt(double(n))));
+        for (std::size_t j = 0; j < side; ++j)
+            for (std::size_t i = 0; i < side && s.rays.size() < n; ++i) {
+                const double x = lo.x + ext.x * (double(i) + 0.5) / double(side);
+                const double y = lo.y + ext.y * (double(j) + 0.5) / double(side);
+                s.rays.push_back({float(x), float(y), float(b.hi.z + 1.0), 0.f, 0.f, 0.f, -1.f, inf});
+            }
+    } else if (name == "incoherent" || name == "shadow") {
+        s.query = name == "shadow" ? 1 : 0;
+        const Vec3d sun = direction_from_angles(radians(30), radians(45));
+        for (std::size_t i = 0; i < n; ++i) {
+            RngStream rng(seed, i, name == "shadow" ? 1u : 0u, 0);
+            const Vec3d o = lo + Vec3d(ext.x * rng.next_double(), ext.y * rng.next_double(), ext.z * rng.next_double());
+            Vec3d d = sun;
+            if (s.query == 0) {
+                const double z = 2 * rng.next_double() - 1, phi = kTwoPi * rng.next_double();
+                const double r = std::sqrt(std::max(0.0, 1 - z * z));
+                d = {r * std::cos(phi), r * std::sin(phi), z};
+            }
+            s.rays.push_back({float(o.x), float(o.y), float(o.z), 0.f, float(d.x), float(d.y), float(d.z), inf});
+        }
+    } else {
+        throw Error("unknown ray set '" + name + "' (nadir, incoherent, shadow)");
+    }
+    return s;
+}
+
+std::vector<std::string> split(const std::string& s) {
+    std::vector<std::string> out;
+    std::stringstream ss(s);
+    std::string item;
+    while (std::getline(ss, item, ','))
+        if (!item.empty()) out.push_back(item);
+    return out;
+}
+
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 0.0 : (v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]));
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+struct BenchOptions {
+    std::string scene, obj, synthetic, load_rays, dump_rays, dump_hits, write_scene;
+    std::string raysets = "nadir,incoherent,shadow", threads = "1,2";
+    std::size_t n = 100000, n_rays = 1000000;
+    int reps = 5;
+    std::uint64_t seed = 1;
+};
+
+int run_bench(const BenchOptions& o, const GlobalOptions& g) {
+    // 1. The scene.
+    io::SceneDescription d;
+    std::string label;
+    if (!o.synthetic.empty()) {
+        if (o.synthetic != "discs" && o.synthetic != "triangles")
+            throw Error("--synthetic must be discs or triangles");
+        synthetic::CanopyParams p;  // LAI 3, 2 m layer, spherical leaf angles, r = 5 cm
+        p.triangles = o.synthetic == "triangles";
+        p.ground = false;           // the yardstick traces the same leaves, nothing else
+        p.seed = o.seed;
+        const double area = double(o.n) * kPi * p.leaf_radius * p.leaf_radius / p.lai;
+        p.tile_x = p.tile_y = std::sqrt(area);
+        synthetic::add_poisson_canopy(d, p);
+        label = "synthetic-" + o.synthetic + "-" + std::to_string(o.n);
+    } else {
+        const std::string path = !o.obj.empty() ? o.obj : o.scene;
+        if (path.empty()) throw Error("bench: give a SCENE, --obj FILE or --synthetic discs|triangles");
+        io::ReadOptions ro;
+        ro.require_materials = false;
+        d = io::read_scene(path, ro);
+        label = path;
+    }
+    if (!o.write_scene.empty()) {
+        const auto parent = std::filesystem::path(o.write_scene).parent_path();
+        if (!parent.empty()) std::filesystem::create_directories(parent);
+        std::ofstream os(o.write_scene);
+        if (!os) throw IoError(o.write_scene, 0, "cannot write");
+        synthetic::write_wavefront(d, os);
+    }
+    auto emit = [](const nlohmann::json& j) { std::cout << j.dump() << std::endl; };
+    const std::vector<std::string> thread_list = split(o.threads);
+    std::vector<int> threads;
+    for (const auto& t : thread_list) threads.push_back(std::max(1, std::stoi(t)));
+    const int reps = std::max(1, o.reps);
+
+    // 2. Build: median over reps (at most 3 for large scenes), per thread count.
+    SceneGeometry geom;
+    for (int t : threads) {
+        tbb::task_arena arena(t);
+        std::vector<double> times;
+        const int build_reps = d.triangles.size() + d.discs.size() > 200000 ? std::min(reps, 3) : reps;
+        for (int r = 0; r < build_reps; ++r) {
+            const auto t0 = std::chrono::steady_clock::now();
+            arena.execute([&] { geom = build_scene_geometry(d, {}, BenchTbbExecutor{}); });
+            times.push_back(seconds_since(t0));
+        }
+        emit({{"type", "build"}, {"tracer", "ararat"}, {"scene", label}, {"threads", t},
+              {"median_s", median(times)}, {"reps", build_reps}});
+    }
+    if (threads.empty()) geom = build_scene_geometry(d, {}, BenchTbbExecutor{});
+    const std::size_t prims = geom.stored_primitive_count();
+    emit({{"type", "scene"}, {"tracer", "ararat"}, {"scene", label},
+          {"triangles", d.triangles.size()}, {"discs", d.discs.size()},
+          {"primitives", prims}, {"instanced_primitives", geom.instanced_primitive_count()},
+          {"instances", geom.instance_count()}, {"prototypes", geom.prototype_count()},
+          {"bytes", geom.memory_bytes()}, {"hierarchy_bytes", geom.hierarchy_bytes()},
+          {"bytes_per_prim", prims ? double(geom.memory_bytes()) / double(prims) : 0.0},
+          {"hierarchy_bytes_per_prim", prims ? double(geom.hierarchy_bytes()) / double(prims) : 0.0}});
+
+    // 3. Ray sets: loaded, or generated over the finite box (file coordinates).
+    std::vector<RaySet> sets;
+    Bbox3<double> box;
+    if (!geom.bounds().empty()) box = Bbox3<double>(Vec3d(geom.bounds().lo) + geom.offset(), Vec3d(geom.bounds().hi) + geom.offset());
+    for (const auto& name : split(o.raysets)) {
+        RaySet s;
+        if (!o.load_rays.empty()) {
+            if (!read_rays(o.load_rays + "/rays_" + name + ".bin", name, s)) continue;
+        } else {
+            if (box.empty()) throw Error("bench: the scene has no finite geometry to aim rays at");
+            s = make_rays(name, box, o.n_rays, o.seed);
+        }
+        if (!o.dump_rays.empty()) {
+            std::filesystem::create_directories(o.dump_rays);
+            write_rays(o.dump_rays + "/rays_" + name + ".bin", s);
+        }
+        sets.push_back(std::move(s));
+    }
+
+    // 4. Trace: rays converted to traced coordinates once (not timed), then timed per thread
+    //    count as the median of reps passes over all rays (chunks of 1024 through oneTBB).
+    const Vec3d off = geom.offset();
+    for (const RaySet& s : sets) {
+        std::vector<Ray> rays(s.rays.size());
+        for (std::size_t i = 0; i < rays.size(); ++i) {
+            const FileRay& f = s.rays[i];
+            rays[i].org = Vec3r(Vec3d(f.ox, f.oy, f.oz) - off);
+            rays[i].dir = Vec3r(Real(f.dx), Real(f.dy), Real(f.dz));
+            rays[i].t_min = Real(f.tnear);
+            rays[i].t_max = Real(f.tfar);
+        }
+        std::vector<FileHit> hits(rays.size());
+        const bool occlusion = s.query == 1;
+        for (int t : threads) {
+            tbb::task_arena arena(t);
+            std::vector<double> times;
+            std::size_t n_hit = 0;
+            for (int r = 0; r < reps; ++r) {
+                std::atomic<std::size_t> hit_count{0};
+                const auto t0 = std::chrono::steady_clock::now();
+                arena.execute([&] {
+                    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, rays.size(), 1024),
+                                      [&](const tbb::blocked_range<std::size_t>& br) {
+                                          std::size_t local = 0;
+                                          for (std::size_t i = br.begin(); i < br.end(); ++i) {
+                                              if (occlusion) {
+                                                  const bool occ = geom.occluded(rays[i]);
+                                                  local += occ;
+                                                  hits[i] = {occ ? 0.f : rays[i].t_max, occ ? 0u : 0xFFFFFFFFu, 0.f, 0.f};
+                                              } else {
+                                                  Ray ray = rays[i];
+                                                  TraceHit h;
+                                                  if (geom.intersect(ray, h)) {
+                                                      ++local;
+                                                      hits[i] = {float(ray.t_max), h.prim, float(h.prim_hit.b0), float(h.prim_hit.b1)};
+                                                  } else {
+                                                      hits[i] = {std::numeric_limits<float>::infinity(), 0xFFFFFFFFu, 0.f, 0.f};
+                                                  }
+                                              }
+                                          }
+                                          hit_count += local;
+                                      });
+                });
+                times.push_back(seconds_since(t0));
+                n_hit = hit_count;
+            }
+            const double med = median(times);
+            emit({{"type", "trace"}, {"tracer", "ararat"}, {"scene", label}, {"rayset", s.name},
+                  {"query", occlusion ? "occluded" : "closest"}, {"threads", t}, {"n_rays", rays.size()},
+                  {"median_s", med}, {"mrays_s", med > 0 ? double(rays.size()) / med * 1e-6 : 0.0},
+                  {"hit_frac", rays.empty() ? 0.0 : double(n_hit) / double(rays.size())}, {"reps", reps}});
+        }
+        if (!o.dump_hits.empty()) {
+            std::filesystem::create_directories(o.dump_hits);
+            const std::string path = o.dump_hits + "/hits_" + s.name + ".bin";
+            std::ofstream os(path, std::ios::binary);
+            if (!os) throw IoError(path, 0, "cannot write");
+            write_header(os, "CBHITS1", s.query, hits.size());
+            os.write(reinterpret_cast<const char*>(hits.data()), std::streamsize(hits.size() * sizeof(FileHit)));
+        }
+    }
+    if (!g.quiet && sets.empty()) std::cerr << "ararat bench: no ray sets traced\n";
+    return 0;
+}
+
+}  // namespace
+
+Action add_bench(CLI::App& app, const GlobalOptions& g) {
+    auto o = std::make_shared<BenchOptions>();
+    app.description(
+        "Benchmark the acceleration structure: build time, memory and closest/any-hit throughput on a\n"
+        "scene, a plain OBJ or a synthetic canopy. Prints one JSON object per line (scene, build,\n"
+        "trace). See tests/bench/README.md and scripts/bench (side by side with Embree).");
+    app.add_option("scene", o->scene, "scene file (extended Wavefront or plain OBJ)");
+    app.add_option("--obj", o->obj, "plain OBJ file");
+    app.add_option("--synthetic", o->synthetic, "synthetic Poisson canopy instead of a file: discs|triangles")
+        ->check(CLI::IsMember({"discs", "triangles"}));
+    app.add_option("--n", o->n, "leaves in the synthetic canopy (LAI 3, 2 m layer, spherical, r = 5 cm)")
+        ->capture_default_str();
+    app.add_option("--rays", o->n_rays, "rays per generated ray set")->capture_default_str();
+    app.add_option("--load-rays", o->load_rays, "read DIR/rays_<set>.bin instead of generating rays");
+    app.add_option("--dump-rays", o->dump_rays, "write the ray sets to DIR/rays_<set>.bin");
+    app.add_option("--dump-hits", o->dump_hits, "write DIR/hits_<set>.bin");
+    app.add_option("--write-scene", o->write_scene, "write the (synthetic) scene as extended Wavefront");
+    app.add_option("--raysets", o->raysets, "comma-separated: nadir, incoherent, shadow")->capture_default_str();
+    app.add_option("--threads", o->threads, "comma-separated thread counts")->capture_default_str();
+    app.add_option("--reps", o->reps, "repetitions per measurement (the median is reported)")->capture_default_str();
+    app.add_option("--seed", o->seed, "seed of the synthetic scene and the rays")->capture_default_str();
+    return [o, &g] { return run_bench(*o, g); };
+}
+
+}  // namespace ararat::cli
