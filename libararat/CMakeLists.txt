@@ -53,4 +53,7 @@ if(ARARAT_WITH_HEAVY)
     ararat_adapter(cgal cgal CGAL::CGAL)   # -frounding-math stays inside this target
   endif()
 endif()
+if(TARGET ararat_job)
+  target_compile_definitions(ararat_job PRIVATE ARARAT_HAVE_IMAGE=$<BOOL:$<TARGET_EXISTS:ararat_image>>)
+endif()
 set(ARARAT_ADAPTERS ${ARARAT_ADAPTERS} PARENT_SCOPE)

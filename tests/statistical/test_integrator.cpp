@@ -129,3 +129,93 @@ TEST_CASE("white furnace: conservative periodic canopy has albedo 1 and HDRF 1",
         }
     }
 }
+
+namespace {
+/// A strongly non-uniform sky: bright circumsolar-like patch plus a dark sector, 2 bands.
+SkyMap test_sky_map() {
+    const int nt = 9, np = 36;
+    std::vector<float> v(std::size_t(nt * np * 2));
+    for (int i = 0; i < nt; ++i)
+        for (int j = 0; j < np; ++j) {
+            const float base = 0.2f + 0.1f * float(i);           // brighter towards the horizon
+            const float patch = (i == 3 && j >= 4 && j < 8) ? 20.f : 0.f;
+            const float dark = (j >= 20 && j < 26) ? 0.f : 1.f;  // a black azimuth sector
+            v[std::size_t((i * np + j) * 2)] = (base + patch) * dark;
+            v[std::size_t((i * np + j) * 2 + 1)] = 0.5f * (base + patch) * dark;
+        }
+    return SkyMap(nt, np, 2, v, "test");
+}
+}  // namespace
+
+TEST_CASE("sky map: sampling density matches pdf() and integrates to one", "[integrator]") {
+    const SkyMap sky = test_sky_map();
+    RngStream rng(3, 0, 0, 0);
+    // E[1/pdf] over samples = solid angle of the non-black support; E[L cos / pdf] = E_diffuse.
+    const int n = 400000;
+    double e0 = 0, e0sq = 0;
+    for (int i = 0; i < n; ++i) {
+        float pdf = 0;
+        const Vec3r w = sky.sample(rng.next_float(), rng.next_float(), pdf);
+        REQUIRE(w.z > 0);
+        REQUIRE(pdf == Approx(sky.pdf(w)).epsilon(1e-3));
+        SpectralBundle l(2, 0.f);
+        sky.eval(w, l);
+        const double x = double(l[0]) * double(w.z) / double(pdf);
+        e0 += x;
+        e0sq += x * x;
+    }
+    const double mean = e0 / n, se = std::sqrt((e0sq / n - mean * mean) / n);
+    CHECK(std::abs(mean - sky.irradiance(0)) < 4 * se + 1e-9);
+}
+
+TEST_CASE("Lambertian plane under a non-uniform sky map: HDRF = rho", "[integrator]") {
+    Fixture f;
+    const std::uint32_t soil = f.mats.add_lambertian("soil", Tabulated{{650, 860}, {0.3, 0.6}}, {}, -1, "test");
+    test::BruteGeometry g;
+    g.ground_material = soil;
+    const SkyMap sky = test_sky_map();
+    f.sun = Sun::from_angles(40.0, 0.0, 0.0, constant(1.0));
+    PathTracer<test::BruteGeometry> pt(g, f.mats, f.sun, IntegratorSettings{0, 1}, false, &sky);
+    SpectralSetup spec = f.spec();
+    spec.sky_map = &sky;
+    RenderCounts counts;
+    const auto r = render_brf(pt, spec, view_grid({0, 50}, {90}), target_for(5, 1), 0, 40000, 40000, 3, 4,
+                              serial_for, counts);
+    for (const auto& v : r) {
+        INFO("hdrf " << v.total(0).mean << " +- " << v.total(0).stderr_mean());
+        CHECK(v.total(0).stderr_mean() > 0);
+        CHECK(std::abs(v.total(0).mean - 0.3) < 4 * v.total(0).stderr_mean());
+        CHECK(std::abs(v.total(1).mean - 0.6) < 4 * v.total(1).stderr_mean());
+        CHECK(v.total(0).stderr_mean() < 0.01);
+    }
+}
+
+TEST_CASE("white furnace under a non-uniform sky map: albedo 1", "[integrator]") {
+    Fixture f;
+    const std::uint32_t soil = f.mats.add_lambertian("soil", constant(1.0), {}, -1, "test");
+    const std::uint32_t leaf = f.mats.add_lambertian("leaf", constant(0.6), constant(0.4), -1, "test");
+    io::SceneDescription d;
+    synthetic::CanopyParams p;
+    p.tile_x = p.tile_y = 2.0;
+    p.leaf_radius = 0.1;
+    p.lai = 2.0;
+    p.z_bottom = 0.2;
+    p.z_top = 1.0;
+    p.ground = false;
+    synthetic::add_poisson_canopy(d, p);
+    test::BruteGeometry g;
+    g.ground_material = soil;
+    for (const auto& k : d.discs) g.discs.push_back({d.vertices[k.centre], normalize(d.vertices[k.normal]), k.radius, leaf});
+    const Bbox3<Real> b = g.finite_bounds();
+    PeriodicGeometry<test::BruteGeometry> pg(g, Tile{0, 0, 2, 2, 0, b.hi.z});
+    const SkyMap sky = test_sky_map();
+    f.sun = Sun::from_angles(0.0, 0.0, 0.0, constant(0.0));
+    PathTracer<PeriodicGeometry<test::BruteGeometry>> pt(pg, f.mats, f.sun, IntegratorSettings{0, 1}, false, &sky);
+    SpectralSetup spec = f.spec();
+    spec.sky_map = &sky;
+    RenderCounts counts;
+    const auto a = render_albedo(pt, spec, TargetArea{0, 0, 2, 2, 0, double(b.hi.z)}, 4000, 17, 6, serial_for, counts);
+    INFO("albedo " << a.total(0).mean << " +- " << a.total(0).stderr_mean());
+    CHECK(std::abs(a.total(0).mean - 1.0) < 4 * a.total(0).stderr_mean());
+    CHECK(std::abs(a.total(1).mean - 1.0) < 4 * a.total(1).stderr_mean());
+}

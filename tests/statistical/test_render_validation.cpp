@@ -233,3 +233,86 @@ TEST_CASE("spectral bundle of N bands = N single-band runs", "[render]") {
         CHECK(both.views[v].multiple.value[1] == Approx(nir.views[v].multiple.value[0]).epsilon(1e-6));
     }
 }
+
+#if ARARAT_HAVE_HEAVY
+#include "ararat/image/image_io.hpp"
+
+TEST_CASE("sky map from an EXR: Lambertian plane HDRF = rho, image per band channel", "[render]") {
+    Scratch s;
+    s.write("m.matlib", "srm soil soil.dat\n");
+    s.write("soil.dat", "600 0.2\n900 0.5\n");
+    s.write("scene.obj", "v 0 0 1\nv 0 0 0\nusemtl soil\nplane -2 -1\n");
+    image::ImageData sky;
+    sky.width = 24;
+    sky.height = 6;
+    sky.channels = {"650nm", "860nm"};
+    for (int i = 0; i < sky.height; ++i)
+        for (int j = 0; j < sky.width; ++j) {
+            const float l = (j < 6 ? 3.f : 0.5f) * (1.f + float(i));  // bright sector, brighter horizon
+            sky.pixels.push_back(l);
+            sky.pixels.push_back(0.5f * l);
+        }
+    image::write_image((s.dir / "sky.exr").string(), sky);
+    const auto r = s.run(kBrfJob, {"sky.radiance=\"sky.exr\"", "sampling.rays_per_view=20000",
+                                   "sensor.view_zenith_deg=[0, 50]"});
+    const double rho650 = 0.2 + 0.3 * 50.0 / 300.0, rho860 = 0.2 + 0.3 * 260.0 / 300.0;
+    for (const auto& v : r.views) {
+        INFO("view " << v.zenith_deg << "/" << v.azimuth_deg << " hdrf " << v.brf.value[0] << " +- " << v.brf.stderr[0]);
+        CHECK(v.brf.stderr[0] > 0);
+        CHECK(std::abs(v.brf.value[0] - rho650) < 4 * v.brf.stderr[0]);
+        CHECK(std::abs(v.brf.value[1] - rho860) < 4 * v.brf.stderr[1]);
+    }
+    // a map whose channel count matches no band count is refused before tracing
+    sky.channels = {"a", "b", "c"};
+    sky.pixels.resize(std::size_t(sky.width * sky.height * 3), 1.f);
+    image::write_image((s.dir / "sky3.exr").string(), sky);
+    CHECK_THROWS_WITH(s.run(kBrfJob, {"sky.radiance=\"sky3.exr\""}), Catch::Contains("3 channels for 2 bands"));
+}
+
+TEST_CASE("perspective camera: a black sphere's image covers pi tan^2(alpha) of the image plane", "[render]") {
+    Scratch s;
+    s.write("m.matlib", "srm black 0\n");
+    s.write("scene.obj", "usemtl black\nv 0 0 0\nsph -1 1\n");
+    const char* job = R"([scene]
+objects = "scene.obj"
+materials = "m.matlib"
+[spectral]
+bands_nm = [550, 650]
+[sun]
+irradiance = 0.0
+[sky]
+radiance = 1.0
+[sensor]
+type = "perspective"
+position = [0, 0, 10]
+look_at = [0, 0, 0]
+fov_deg = 30.0
+pixels = [48, 32]
+samples_per_pixel = 16
+[output]
+image = "view.exr"
+)";
+    const auto r = s.run(job);
+    REQUIRE(r.image_width == 48);
+    REQUIRE(r.image_height == 32);
+    double covered = 0, var = 0;
+    const std::size_t n = 48 * 32;
+    for (std::size_t p = 0; p < n; ++p) {
+        covered += 1.0 - r.image_radiance[p * 2];
+        var += double(r.image_stderr[p * 2]) * r.image_stderr[p * 2];
+    }
+    covered /= double(n);
+    const double se = std::sqrt(var) / double(n);
+    const double half_w = std::tan(radians(15.0)), half_h = half_w * 32 / 48;
+    const double tan_a = std::tan(std::asin(0.1));
+    const double expect = kPi * tan_a * tan_a / (4 * half_w * half_h);
+    INFO("covered " << covered << " +- " << se << " expect " << expect);
+    CHECK(std::abs(covered - expect) < 4 * se);
+    // the EXR holds radiance and stderr channels per band, with their names
+    const image::ImageData im = image::read_image((s.dir / "view.exr").string());
+    CHECK(im.width == 48);
+    CHECK(im.channels == std::vector<std::string>{"550nm", "650nm", "550nm.stderr", "650nm.stderr"});
+    CHECK(im.at(0, 0, 0) == Approx(1.0f));  // corner pixel sees the sky
+    CHECK(im.at(24, 16, 1) == 0.0f);         // centre pixel sees the black sphere
+}
+#endif

@@ -4,6 +4,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -137,18 +138,51 @@ ViewResult view_result(const TallyStats& s, double zen, double az) {
     return v;
 }
 
+bool is_image_file(const std::string& path) {
+    std::string ext = std::filesystem::path(path).extension().string();
+    for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+    return ext == ".exr" || ext == ".tif" || ext == ".tiff" || ext == ".hdr" || ext == ".fits";
+}
+
+/// A sky map image: zenith rows (top = zenith) x azimuth columns (from north, clockwise), one
+/// channel per band, or one single-channel subimage per band.
+SkyMap load_sky_map(const std::string& path, std::size_t n_bands) {
+#if ARARAT_HAVE_IMAGE
+    image::ImageData im = image::read_image(path);
+    std::vector<float> v;
+    if (im.channels.size() == n_bands) {
+        v = std::move(im.pixels);
+    } else if (im.channels.size() == 1) {
+        v.resize(std::size_t(im.width) * std::size_t(im.height) * n_bands);
+        for (std::size_t b = 0; b < n_bands; ++b) {
+            const image::ImageData sub = b == 0 ? im : image::read_image(path, int(b));
+            if (sub.width != im.width || sub.height != im.height || sub.channels.size() != 1)
+                throw JobError(path, 0, "sky map: subimage " + std::to_string(b) + " differs in size or channels");
+            for (std::size_t p = 0; p < sub.pixels.size(); ++p) v[p * n_bands + b] = sub.pixels[p];
+        }
+    } else {
+        throw JobError(path, 0, "sky map has " + std::to_string(im.channels.size()) + " channels for " +
+                                    std::to_string(n_bands) + " bands (give one channel, or one subimage, per band)");
+    }
+    return SkyMap(im.height, im.width, n_bands, std::move(v), path);
+#else
+    (void)n_bands;
+    throw JobError(path, 0, "sky maps need the OpenImageIO adapter (build with ARARAT_WITH_HEAVY)");
+#endif
+}
+
 template <class G>
 void render(const G& geom, const JobSpec& job, const MaterialTable& mats, const WavebandSet& bands,
-            const Sun& sun, const IsotropicSky& sky, const TargetArea& target, const Vec3d& offset,
-            const RunOptions& opt, RunResult& res) {
+            const Sun& sun, const IsotropicSky& sky, const SkyMap* sky_map, const TargetArea& target,
+            const Vec3d& offset, const RunOptions& opt, RunResult& res) {
     IntegratorSettings is;
     is.max_order = job.sampling.max_order;
     is.branching = job.sampling.branching;
     is.orders_tallied = job.sampling.orders_tallied > 0 ? job.sampling.orders_tallied
                         : job.sampling.max_order > 0    ? std::min(job.sampling.max_order, kMaxTalliedOrders)
                                                         : 10;
-    const PathTracer<G> tracer(geom, mats, sun, is, sky.enabled());
-    const SpectralSetup spec{&bands, &sun, &sky};
+    const PathTracer<G> tracer(geom, mats, sun, is, sky.enabled(), sky_map);
+    const SpectralSetup spec{&bands, &sun, &sky, sky_map};
     const ParallelFor pfor = tbb_for();
     RenderCounts counts;
     const std::uint64_t seed = job.sampling.seed;
@@ -236,8 +270,14 @@ RunResult run_job(const JobSpec& job, const RunOptions& opt) {
     const Sun sun = Sun::from_angles(job.sun.zenith_deg, job.sun.azimuth_deg, job.sun.half_angle_deg,
                                      spectrum(job.sun.irradiance));
     IsotropicSky sky;
-    sky.radiance = spectrum(job.sky.radiance);
-    if (!sun.enabled() && !sky.enabled())
+    std::optional<SkyMap> sky_map;
+    if (!job.sky.radiance.file.empty() && is_image_file(job.sky.radiance.file)) {
+        sky_map.emplace(load_sky_map(job.sky.radiance.file, bands.size()));
+    } else {
+        sky.radiance = spectrum(job.sky.radiance);
+    }
+    const SkyMap* map = sky_map && sky_map->enabled() ? &*sky_map : nullptr;
+    if (!sun.enabled() && !sky.enabled() && !map)
         throw JobError(job.source, 0, "no light: sun.irradiance and sky.radiance are both zero");
 
     // 2. Scene and materials.
@@ -282,9 +322,9 @@ RunResult run_job(const JobSpec& job, const RunOptions& opt) {
         const Tile tile{Real(xy[0] - off.x), Real(xy[1] - off.y), Real(xy[2] - off.x), Real(xy[3] - off.y),
                         Real(z_lo - off.z), Real(z_hi - off.z)};
         const PeriodicGeometry<SceneAdapter> pg(geom, tile);
-        render(pg, job, mats, bands, sun, sky, target, off, opt, res);
+        render(pg, job, mats, bands, sun, sky, map, target, off, opt, res);
     } else {
-        render(geom, job, mats, bands, sun, sky, target, off, opt, res);
+        render(geom, job, mats, bands, sun, sky, map, target, off, opt, res);
     }
     res.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (res.stats.depth_limited)
@@ -304,7 +344,11 @@ RunResult run_job(const JobSpec& job, const RunOptions& opt) {
                 im.pixels[p * 2 * nb + b] = res.image_radiance[p * nb + b];
                 im.pixels[p * 2 * nb + nb + b] = res.image_stderr[p * nb + b];
             }
+#if ARARAT_HAVE_IMAGE
         image::write_image(job.output.image, im);
+#else
+        throw JobError(job.source, 0, "output.image needs the OpenImageIO adapter (build with ARARAT_WITH_HEAVY)");
+#endif
         res.views.front().image = job.output.image;
     }
     if (!job.output.json.empty()) write_text_atomic(job.output.json, results_to_json(res));

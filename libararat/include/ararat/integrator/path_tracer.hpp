@@ -5,7 +5,11 @@
 /// tracing) drawn cosine-weighted into the reflection or transmission hemisphere, chosen with
 /// probability 1 - P_T / P_T and reweighted (so the choice never biases). The tree stops at
 /// max_order scatterings, or (max_order = 0) by Russian roulette driven by the largest band
-/// throughput. Escaped rays collect the sky. Geometry interface: see integrator/periodic.hpp.
+/// throughput. Escaped rays collect the sky. A tabulated sky is also sampled by next-event
+/// estimation at every hit, combined with the cosine-sampled escapes by multiple importance
+/// sampling (balance heuristic; Veach 1997 §9.2); an isotropic sky is left to the cosine
+/// sampling (which is then exact for Lambertian surfaces). Geometry interface: see
+/// integrator/periodic.hpp.
 #include <algorithm>
 #include <cstdint>
 
@@ -17,6 +21,7 @@
 #include "ararat/core/spectrum.hpp"
 #include "ararat/core/stats.hpp"
 #include "ararat/geometry/surface.hpp"
+#include "ararat/illumination/sky_map.hpp"
 #include "ararat/illumination/sun.hpp"
 #include "ararat/integrator/tally.hpp"
 #include "ararat/materials/material_table.hpp"
@@ -43,9 +48,13 @@ struct PathLight {
 template <class G>
 class PathTracer {
 public:
+    /// sky_on: an isotropic sky (PathLight::l_sky) lights the scene; sky_map: a tabulated sky
+    /// (replaces the isotropic one; nullptr for none).
     PathTracer(const G& geometry, const MaterialTable& materials, const Sun& sun, const IntegratorSettings& s,
-               bool sky_on)
-        : g_(geometry), m_(materials), sun_(sun), s_(s), sun_on_(sun.enabled()), sky_on_(sky_on) {
+               bool sky_on, const SkyMap* sky_map = nullptr)
+        : g_(geometry), m_(materials), sun_(sun), s_(s), sun_on_(sun.enabled()),
+          sky_on_(sky_on || (sky_map && sky_map->enabled())),
+          map_(sky_map && sky_map->enabled() ? sky_map : nullptr) {
         s_.orders_tallied = std::clamp(s_.orders_tallied, 0, kMaxTalliedOrders);
         s_.branching = std::max(1, s_.branching);
     }
@@ -54,13 +63,14 @@ public:
     void trace(const Ray& primary, const PathLight& light, RngStream& rng, SampleTally& tally,
                TraceCounters& counters) const {
         SpectralBundle throughput(light.e_sun.size(), 1.f);
-        trace_from(primary, throughput, 0, false, 0, light, rng, tally, counters);
+        trace_from(primary, throughput, 0, false, 0, 0.f, light, rng, tally, counters);
     }
 
 private:
     /// Follows one branch: `ray` has been scattered `order` times so far (the last time by the
-    /// ground when last_ground), carrying `throughput`.
-    void trace_from(Ray ray, SpectralBundle throughput, int order, bool last_ground, int depth,
+    /// ground when last_ground), carrying `throughput`; bsdf_pdf is the solid-angle density with
+    /// which its direction was sampled (0 for a primary ray: no MIS).
+    void trace_from(Ray ray, SpectralBundle throughput, int order, bool last_ground, int depth, float bsdf_pdf,
                     const PathLight& light, RngStream& rng, SampleTally& tally, TraceCounters& counters) const {
         for (;;) {
             // 1. Closest hit, passing through transparent surfaces.
@@ -77,7 +87,19 @@ private:
                 ray.t_max = kInf<Real>;
             }
             if (!found) {
-                if (sky_on_) tally.add(order, last_ground, throughput * light.l_sky);
+                if (!sky_on_) return;
+                if (!map_) {
+                    tally.add(order, last_ground, throughput * light.l_sky);
+                    return;
+                }
+                SpectralBundle l(light.l_sky.size(), 0.f);
+                map_->eval(ray.dir, l);
+                float w = 1.f;
+                if (bsdf_pdf > 0) {  // MIS against the sky samples of the previous vertex
+                    const float ps = map_->pdf(ray.dir);
+                    w = bsdf_pdf / (bsdf_pdf + ps);
+                }
+                tally.add(order, last_ground, throughput * l * w);
                 return;
             }
             const int k = order + 1;  // this hit is scattering event k
@@ -102,6 +124,27 @@ private:
                 }
             }
 
+            // 3b. Next-event estimation towards a tabulated sky (MIS with cosine sampling).
+            const float p_t = m_.entry(sr.material).p_transmit;
+            if (map_) {
+                float ps = 0;
+                const Vec3r wl = map_->sample(rng.next_float(), rng.next_float(), ps);
+                const Real cos_l = dot(wl, n_side);
+                const bool transmit = cos_l < Real(0);
+                const SpectralBundle f = m_.eval(sr.material, transmit, light.wavelengths);
+                if (ps > 0 && !f.is_black() && cos_l != Real(0)) {
+                    Ray shadow{offset_ray_origin(sr.p, sr.p_error, sr.ng, wl), wl, Real(0), kInf<Real>};
+                    if (!shadow_blocked(shadow, counters)) {
+                        const float c = float(std::abs(cos_l));
+                        const float pb = (transmit ? p_t : 1.f - p_t) * c * float(kInvPi);
+                        SpectralBundle l(light.l_sky.size(), 0.f);
+                        map_->eval(wl, l);
+                        const float w = ps / (ps + pb);
+                        tally.add(k, ground, throughput * f * l * (c * float(kInvPi) * w / ps));
+                    }
+                }
+            }
+
             // 4. Continue: stop when no band can contribute any more.
             if (s_.max_order > 0 && k >= s_.max_order) return;
             if (depth >= s_.max_depth) { ++counters.depth_limited; return; }
@@ -110,8 +153,8 @@ private:
                 if (!(rng.next_float() < q)) return;
                 throughput *= 1.f / q;
             }
-            const float p_t = m_.entry(sr.material).p_transmit;
             const int m = s_.branching;
+            float next_pdf = 0.f;
             bool continued = false;
             for (int branch = 0; branch < m; ++branch) {
                 const bool transmit = rng.next_float() < p_t;
@@ -123,9 +166,11 @@ private:
                 const Frame<Real> fr = Frame<Real>::from_normal(transmit ? -n_side : n_side);
                 const Vec3r wi = normalize(fr.to_world(local));
                 const Ray next{offset_ray_origin(sr.p, sr.p_error, sr.ng, wi), wi, Real(0), kInf<Real>};
+                const float pdf = (transmit ? p_t : 1.f - p_t) * float(std::abs(local.z) * Real(kInvPi));
                 if (branch + 1 < m) {
-                    trace_from(next, t, k, ground, depth + 1, light, rng, tally, counters);
+                    trace_from(next, t, k, ground, depth + 1, pdf, light, rng, tally, counters);
                 } else {
+                    next_pdf = pdf;
                     ray = next;
                     throughput = t;
                     continued = true;
@@ -134,6 +179,7 @@ private:
             if (!continued) return;
             order = k;
             last_ground = ground;
+            bsdf_pdf = next_pdf;
             ++depth;
         }
     }
@@ -159,6 +205,7 @@ private:
     const Sun& sun_;
     IntegratorSettings s_;
     bool sun_on_, sky_on_;
+    const SkyMap* map_;
 };
 
 }  // namespace ararat

@@ -16,6 +16,7 @@
 #include "ararat/core/sampling.hpp"
 #include "ararat/core/spectrum.hpp"
 #include "ararat/core/stats.hpp"
+#include "ararat/illumination/sky_map.hpp"
 #include "ararat/illumination/sun.hpp"
 #include "ararat/integrator/path_tracer.hpp"
 #include "ararat/integrator/tally.hpp"
@@ -37,6 +38,7 @@ struct SpectralSetup {
     const WavebandSet* bands = nullptr;
     const Sun* sun = nullptr;
     const IsotropicSky* sky = nullptr;
+    const SkyMap* sky_map = nullptr;  ///< tabulated sky (per band), replaces `sky` when set
 
     PathLight light_for(std::uint64_t stratum, std::uint64_t n_strata, RngStream& rng) const {
         PathLight l;
@@ -71,12 +73,15 @@ struct SpectralSetup {
         }
         return den > 0 ? num / den : 0.0;
     }
-    /// E_total per band on a horizontal plane: E_sun cos(theta_sun) + pi L_sky.
+    /// E_total per band on a horizontal plane: E_sun cos(theta_sun) + E_diffuse, with
+    /// E_diffuse = pi L_sky (isotropic) or the integral of L cos over a sky map.
     std::vector<double> e_total() const {
         std::vector<double> e;
-        for (const auto& w : bands->bands)
-            e.push_back(band_mean(w, sun->irradiance) * std::max(0.0, sun->direction.z) +
-                        kPi * band_mean(w, sky->radiance));
+        for (std::size_t b = 0; b < bands->size(); ++b) {
+            const auto& w = bands->bands[b];
+            const double diffuse = sky_map ? sky_map->irradiance(b) : kPi * band_mean(w, sky->radiance);
+            e.push_back(band_mean(w, sun->irradiance) * std::max(0.0, sun->direction.z) + diffuse);
+        }
         return e;
     }
 };
