@@ -316,3 +316,35 @@ image = "view.exr"
     CHECK(im.at(24, 16, 1) == 0.0f);         // centre pixel sees the black sphere
 }
 #endif
+
+TEST_CASE("RSR bands: BRF of a plane with rho(lambda) is the RSR-weighted mean", "[render]") {
+    // rho linear in lambda; band 1 a triangle RSR on [600, 700] (mean 650), band 2 a box on
+    // [800, 900] (mean 850): expected BRFs are rho(650) and rho(850).
+    Scratch s;
+    s.write("m.matlib", "srm soil soil.dat\n");
+    s.write("soil.dat", "500 0.1\n1000 0.6\n");
+    s.write("scene.obj", "v 0 0 1\nv 0 0 0\nusemtl soil\nplane -2 -1\n");
+    s.write("rsr.csv", "wavelength_nm,red,nir\n600,0,0\n650,1,0\n700,0,0\n799.9,0,0\n800,0,1\n900,0,1\n900.1,0,0\n");
+    std::string job = kBrfJob;
+    job.replace(job.find("bands_nm = [650, 860]"), 21, "rsr = \"rsr.csv\"");
+    const auto r = s.run(job);
+    REQUIRE(r.band_names == std::vector<std::string>{"red", "nir"});
+    CHECK(r.bands_nm[0] == Approx(650).epsilon(1e-6));
+    auto rho = [](double wl) { return 0.1 + 0.5 * (wl - 500) / 500; };
+    for (const auto& v : r.views) {
+        INFO("view " << v.zenith_deg << " red " << v.brf.value[0] << " +- " << v.brf.stderr[0]);
+        CHECK(v.brf.stderr[0] > 0);  // wavelengths really vary per path
+        CHECK(std::abs(v.brf.value[0] - rho(650)) < 4 * v.brf.stderr[0]);
+        CHECK(std::abs(v.brf.value[1] - rho(850)) < 4 * v.brf.stderr[1]);
+    }
+}
+
+TEST_CASE("albedo sensor through a job: Lambertian plane albedo = rho", "[render]") {
+    Scratch s;
+    s.write("m.matlib", "srm soil 0.42\n");
+    s.write("scene.obj", "v 0 0 1\nv 0 0 0\nusemtl soil\nplane -2 -1\n");
+    const auto r = s.run(kBrfJob, {"sensor.type=albedo", "sky.radiance=0.3"});
+    REQUIRE(r.albedo);
+    CHECK(r.albedo->value[0] == Approx(0.42).epsilon(1e-5));
+    CHECK(r.albedo->value[1] == Approx(0.42).epsilon(1e-5));
+}

@@ -1,0 +1,95 @@
+// run_job refuses bad input before tracing, with file:line messages (FORMATS §3, DESIGN §3).
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "ararat/core/error.hpp"
+#include "ararat/io/job.hpp"
+#include "ararat/io/results.hpp"
+#include "catch.hpp"
+
+using namespace ararat;
+namespace fs = std::filesystem;
+
+namespace {
+struct Dir {
+    fs::path d;
+    Dir() {
+        static int k = 0;
+        d = fs::temp_directory_path() / ("ararat_rerr_" + std::to_string(::getpid()) + "_" + std::to_string(k++));
+        fs::create_directories(d);
+    }
+    ~Dir() {
+        std::error_code ec;
+        fs::remove_all(d, ec);
+    }
+    std::string put(const std::string& n, const std::string& t) const {
+        std::ofstream(d / n) << t;
+        return (d / n).string();
+    }
+    std::string error(const std::vector<std::string>& sets = {}) const {
+        try {
+            io::run_job(io::load_job((d / "job.toml").string(), sets));
+        } catch (const Error& e) {
+            return e.what();
+        }
+        return "";
+    }
+};
+const char* kJob = "[scene]\nobjects = \"s.obj\"\nmaterials = \"m.matlib\"\n[spectral]\nbands_nm = [650]\n"
+                   "[sensor]\ntarget = [-1, -1, 1, 1]\n[sampling]\nrays_per_view = 10\n";
+}  // namespace
+
+TEST_CASE("run_job: a material the scene uses but no library defines", "[render]") {
+    Dir t;
+    t.put("job.toml", kJob);
+    t.put("m.matlib", "srm soil 0.3\n");
+    t.put("s.obj", "v 0 0 1\nv 0 0 0\nusemtl sand\nplane -2 -1\n");
+    const std::string e = t.error();
+    CHECK(e.find("s.obj:3:") != std::string::npos);
+    CHECK(e.find("sand") != std::string::npos);
+}
+
+TEST_CASE("run_job: reflectance outside [0,1] in a used material", "[render]") {
+    Dir t;
+    t.put("job.toml", kJob);
+    t.put("m.matlib", "srm soil 1.3\n");
+    t.put("s.obj", "v 0 0 1\nv 0 0 0\nusemtl soil\nplane -2 -1\n");
+    const std::string e = t.error();
+    CHECK(e.find("m.matlib:1:") != std::string::npos);
+}
+
+TEST_CASE("run_job: no light, bad sky map, image for a non-imaging sensor", "[render]") {
+    Dir t;
+    t.put("job.toml", kJob);
+    t.put("m.matlib", "srm soil 0.3\n");
+    t.put("s.obj", "v 0 0 1\nv 0 0 0\nusemtl soil\nplane -2 -1\n");
+    CHECK(t.error({"sun.irradiance=0"}).find("no light") != std::string::npos);
+    t.put("sky.exr", "this is not an image");
+    CHECK(t.error({"sky.radiance=\"sky.exr\""}).find("sky.exr") != std::string::npos);
+    CHECK(t.error({"output.image=\"x.exr\""}).find("perspective") != std::string::npos);
+    t.put("sun.dat", "500 1.0\n400 2.0\n");
+    CHECK(t.error({"sun.irradiance=\"sun.dat\""}).find("sun.dat:2: wavelengths must increase") != std::string::npos);
+}
+
+TEST_CASE("run_job: a good result JSON is never replaced by a failed run", "[render]") {
+    Dir t;
+    t.put("job.toml", kJob);
+    t.put("m.matlib", "srm soil 0.3\n");
+    t.put("s.obj", "v 0 0 1\nv 0 0 0\nusemtl soil\nplane -2 -1\n");
+    const std::string out = (t.d / "r.json").string();
+    io::run_job(io::load_job((t.d / "job.toml").string(), {"output.json=\"r.json\""}));
+    std::ifstream in(out);
+    const std::string good((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    REQUIRE(good.find("\"brf\"") != std::string::npos);
+    t.put("s.obj", "v 0 0 1\nv 0 0 0\nusemtl soil\nplane -2 -9\n");  // index out of range
+    CHECK(!t.error({"output.json=\"r.json\""}).empty());
+    std::ifstream in2(out);
+    const std::string after((std::istreambuf_iterator<char>(in2)), std::istreambuf_iterator<char>());
+    CHECK(after == good);
+    // no temporary files left behind
+    int files = 0;
+    for (const auto& e : fs::directory_iterator(t.d)) files += e.path().filename().string().rfind(".r.json", 0) == 0;
+    CHECK(files == 0);
+}
