@@ -4,11 +4,10 @@
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "ararat/io/scene_reader.hpp"
 #include "ararat/io/scene_stats.hpp"
@@ -25,10 +24,16 @@ struct InfoOptions {
 };
 
 nlohmann::json counts_json(const io::PrimitiveCounts& c) {
-    return {{"triangles", c.triangles}, {"discs", c.discs}, {"spheres", c.spheres},
-            {"cylinders", c.cylinders}, {"closed_cylinders", c.closed_cylinders},
-            {"ellipsoids", c.ellipsoids}, {"spheroids", c.spheroids}, {"planes", c.planes},
-            {"dems", c.dems}, {"total", c.total()}};
+    return {{"triangles", c.triangles},
+            {"discs", c.discs},
+            {"spheres", c.spheres},
+            {"cylinders", c.cylinders},
+            {"closed_cylinders", c.closed_cylinders},
+            {"ellipsoids", c.ellipsoids},
+            {"spheroids", c.spheroids},
+            {"planes", c.planes},
+            {"dems", c.dems},
+            {"total", c.total()}};
 }
 
 int run_info(const InfoOptions& o, const GlobalOptions& g) {
@@ -49,15 +54,20 @@ int run_info(const InfoOptions& o, const GlobalOptions& g) {
         j["instanced_clones"] = s.instanced_clones;
         j["stored"] = counts_json(s.stored);
         j["rendered"] = counts_json(s.rendered);
-        if (s.bounds.empty()) j["bounds"] = nullptr;
-        else j["bounds"] = {{"min", {s.bounds.lo.x, s.bounds.lo.y, s.bounds.lo.z}},
-                            {"max", {s.bounds.hi.x, s.bounds.hi.y, s.bounds.hi.z}}};
+        if (s.bounds.empty())
+            j["bounds"] = nullptr;
+        else
+            j["bounds"] = {{"min", {s.bounds.lo.x, s.bounds.lo.y, s.bounds.lo.z}},
+                           {"max", {s.bounds.hi.x, s.bounds.hi.y, s.bounds.hi.z}}};
         j["unbounded"] = s.unbounded;
         j["total_area"] = s.total_area;
         nlohmann::json mats = nlohmann::json::array();
         for (const auto& m : s.materials)
-            mats.push_back({{"name", m.name}, {"kind", m.kind}, {"defined", m.defined},
-                            {"primitives", m.primitives}, {"area", m.area}});
+            mats.push_back({{"name", m.name},
+                            {"kind", m.kind},
+                            {"defined", m.defined},
+                            {"primitives", m.primitives},
+                            {"area", m.area}});
         j["materials"] = mats;
         j["memory_bytes"] = s.memory_bytes;
         j["memory_bytes_per_primitive"] = prims ? double(s.memory_bytes) / double(prims) : 0.0;
@@ -68,10 +78,11 @@ int run_info(const InfoOptions& o, const GlobalOptions& g) {
     }
     std::ostringstream out;
     out << std::setprecision(6);
-    out << "scene      " << o.scene << "  (" << s.files << " file" << (s.files == 1 ? "" : "s") << " read)\n";
+    out << "scene      " << o.scene << "  (" << s.files << " file" << (s.files == 1 ? "" : "s")
+        << " read)\n";
     out << "vertices   " << s.vertices << "\n";
-    out << "groups     " << s.groups << " (" << s.definition_groups << " #define), clones " << s.clones
-        << " (" << s.instanced_clones << " instances rendered)\n";
+    out << "groups     " << s.groups << " (" << s.definition_groups << " #define), clones "
+        << s.clones << " (" << s.instanced_clones << " instances rendered)\n";
     out << "primitives          stored      rendered\n";
     auto row = [&](const char* name, std::uint64_t a, std::uint64_t b) {
         if (a == 0 && b == 0) return;
@@ -91,17 +102,19 @@ int run_info(const InfoOptions& o, const GlobalOptions& g) {
     if (s.bounds.empty()) {
         out << "bounds     (empty)\n";
     } else {
-        out << "bounds     [" << s.bounds.lo.x << ", " << s.bounds.lo.y << ", " << s.bounds.lo.z << "] .. ["
-            << s.bounds.hi.x << ", " << s.bounds.hi.y << ", " << s.bounds.hi.z << "]"
+        out << "bounds     [" << s.bounds.lo.x << ", " << s.bounds.lo.y << ", " << s.bounds.lo.z
+            << "] .. [" << s.bounds.hi.x << ", " << s.bounds.hi.y << ", " << s.bounds.hi.z << "]"
             << (s.unbounded ? "  (plus infinite planes)" : "") << "\n";
     }
     out << "materials  (rendered primitives, one-sided area)\n";
     for (const auto& m : s.materials)
         out << "  " << std::left << std::setw(16) << m.name << std::setw(12) << m.kind << std::right
-            << std::setw(10) << m.primitives << std::setw(16) << m.area << (m.defined ? "" : "  (undefined)") << "\n";
+            << std::setw(10) << m.primitives << std::setw(16) << m.area
+            << (m.defined ? "" : "  (undefined)") << "\n";
     out << "  total area " << s.total_area << "\n";
     out << "memory     " << s.memory_bytes << " bytes";
-    if (prims) out << " (" << double(s.memory_bytes) / double(prims) << " bytes per stored primitive)";
+    if (prims)
+        out << " (" << double(s.memory_bytes) / double(prims) << " bytes per stored primitive)";
     out << "\n";
     for (const auto& n : s.notes) out << "note: " << n << "\n";
     std::cout << out.str();

@@ -33,7 +33,8 @@ const std::string& canopy_file(bool triangles) {
     p.lai = 3.0;
     p.leaf_radius = 0.05;
     // tile so that round(LAI * area / (pi r^2)) = kLeaves
-    p.tile_x = p.tile_y = std::sqrt(double(kLeaves) * ararat::kPi * p.leaf_radius * p.leaf_radius / p.lai);
+    p.tile_x = p.tile_y =
+        std::sqrt(double(kLeaves) * ararat::kPi * p.leaf_radius * p.leaf_radius / p.lai);
     p.triangles = triangles;
     ararat::io::SceneDescription d;
     ararat::synthetic::add_poisson_canopy(d, p);
@@ -54,7 +55,8 @@ void read_canopy(benchmark::State& state, bool triangles) {
         benchmark::DoNotOptimize(d.vertices.data());
     }
     state.SetBytesProcessed(std::int64_t(bytes) * std::int64_t(state.iterations()));
-    state.counters["MB/s"] = benchmark::Counter(bytes / 1e6 * double(state.iterations()), benchmark::Counter::kIsRate);
+    state.counters["MB/s"] =
+        benchmark::Counter(bytes / 1e6 * double(state.iterations()), benchmark::Counter::kIsRate);
     state.counters["file_MB"] = bytes / 1e6;
     state.counters["primitives"] = double(prims);
     state.counters["bytes/prim"] = prims ? double(memory) / double(prims) : 0.0;

@@ -21,7 +21,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         const bool mtl = text.find("newmtl") != std::string_view::npos;
         ararat::io::parse_material_library_text(text, mtl ? "fuzz.mtl" : "fuzz.matlib", d);
         d.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
-        for (std::uint32_t k = 0; k < d.materials.size(); ++k) d.triangles.push_back({{0, 1, 2}, {k, 0}});
+        for (std::uint32_t k = 0; k < d.materials.size(); ++k)
+            d.triangles.push_back({{0, 1, 2}, {k, 0}});
         ararat::io::check_surface_materials(d);
     } catch (const ararat::Error&) {
     }

@@ -21,7 +21,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         ararat::io::ReadOptions o;
         o.require_materials = require;
         try {
-            const ararat::io::SceneDescription d = ararat::io::parse_scene_text(text, "fuzz.obj", o);
+            const ararat::io::SceneDescription d =
+                ararat::io::parse_scene_text(text, "fuzz.obj", o);
             // small budget: exercises both the exact and the per-group paths
             (void)ararat::io::compute_scene_stats(d, 2000);
         } catch (const ararat::Error&) {

@@ -7,9 +7,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "ararat/io/scene_reader.hpp"
 #include "ararat/io/scene_stats.hpp"
@@ -22,9 +21,15 @@ using nlohmann::json;
 namespace {
 
 json counts(const PrimitiveCounts& c) {
-    return {{"triangles", c.triangles}, {"discs", c.discs}, {"spheres", c.spheres}, {"cylinders", c.cylinders},
-            {"closed_cylinders", c.closed_cylinders}, {"ellipsoids", c.ellipsoids}, {"spheroids", c.spheroids},
-            {"planes", c.planes}, {"dems", c.dems}};
+    return {{"triangles", c.triangles},
+            {"discs", c.discs},
+            {"spheres", c.spheres},
+            {"cylinders", c.cylinders},
+            {"closed_cylinders", c.closed_cylinders},
+            {"ellipsoids", c.ellipsoids},
+            {"spheroids", c.spheroids},
+            {"planes", c.planes},
+            {"dems", c.dems}};
 }
 
 json actual(const SceneDescription& d, const SceneStats& s) {
@@ -36,9 +41,11 @@ json actual(const SceneDescription& d, const SceneStats& s) {
     j["clones"] = s.clones;
     j["instanced_clones"] = s.instanced_clones;
     j["vertices"] = s.vertices;
-    j["bounds"] = {{"min", {s.bounds.lo.x, s.bounds.lo.y, s.bounds.lo.z}}, {"max", {s.bounds.hi.x, s.bounds.hi.y, s.bounds.hi.z}}};
+    j["bounds"] = {{"min", {s.bounds.lo.x, s.bounds.lo.y, s.bounds.lo.z}},
+                   {"max", {s.bounds.hi.x, s.bounds.hi.y, s.bounds.hi.z}}};
     j["unbounded"] = s.unbounded;
-    for (const auto& m : s.materials) j["materials"][m.name] = {{"primitives", m.primitives}, {"area", m.area}};
+    for (const auto& m : s.materials)
+        j["materials"][m.name] = {{"primitives", m.primitives}, {"area", m.area}};
     j["total_area"] = s.total_area;
     j["warnings"] = d.warnings;
     return j;
@@ -50,7 +57,8 @@ void compare(const json& want, const json& got, double tol) {
             INFO(key << "." << k);
             CHECK(got[key][k] == v);
         }
-    for (const char* key : {"groups", "definition_groups", "clones", "instanced_clones", "vertices", "unbounded"})
+    for (const char* key :
+         {"groups", "definition_groups", "clones", "instanced_clones", "vertices", "unbounded"})
         if (want.contains(key)) {
             INFO(key);
             CHECK(got[key] == want[key]);
@@ -58,7 +66,8 @@ void compare(const json& want, const json& got, double tol) {
     for (const char* end : {"min", "max"})
         for (int i = 0; i < 3; ++i) {
             INFO("bounds." << end << "[" << i << "]");
-            CHECK(got["bounds"][end][i].get<double>() == Approx(want["bounds"][end][i].get<double>()).margin(tol));
+            CHECK(got["bounds"][end][i].get<double>() ==
+                  Approx(want["bounds"][end][i].get<double>()).margin(tol));
         }
     REQUIRE(got.contains("materials"));
     CHECK(got["materials"].size() == want["materials"].size());
@@ -66,10 +75,12 @@ void compare(const json& want, const json& got, double tol) {
         INFO("material " << name);
         REQUIRE(got["materials"].contains(name));
         CHECK(got["materials"][name]["primitives"] == m["primitives"]);
-        CHECK(got["materials"][name]["area"].get<double>() == Approx(m["area"].get<double>()).epsilon(tol).margin(tol));
+        CHECK(got["materials"][name]["area"].get<double>() ==
+              Approx(m["area"].get<double>()).epsilon(tol).margin(tol));
     }
     CHECK(got["total_area"].get<double>() == Approx(want["total_area"].get<double>()).epsilon(tol));
-    if (want.contains("min_warnings")) CHECK(got["warnings"].size() >= want["min_warnings"].get<std::size_t>());
+    if (want.contains("min_warnings"))
+        CHECK(got["warnings"].size() >= want["min_warnings"].get<std::size_t>());
 }
 
 }  // namespace
@@ -87,7 +98,8 @@ TEST_CASE("regression scenes: counts, bounds and areas", "[regression][reader]")
             ReadOptions o;
             for (const auto& lib : want.value("material_libraries", json::array()))
                 o.material_libraries.push_back((entry.path() / lib.get<std::string>()).string());
-            const SceneDescription d = read_scene((entry.path() / want["scene"].get<std::string>()).string(), o);
+            const SceneDescription d =
+                read_scene((entry.path() / want["scene"].get<std::string>()).string(), o);
             const SceneStats s = compute_scene_stats(d);
             const json got = actual(d, s);
             if (const char* u = std::getenv("ARARAT_REGRESSION_UPDATE"); u && std::string(u) == "1")

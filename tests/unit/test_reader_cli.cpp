@@ -4,10 +4,9 @@
 #include <algorithm>
 #include <cstdlib>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 #include "catch.hpp"
 #include "test_reader_util.hpp"
@@ -20,7 +19,8 @@ const std::string kArarat = std::string(ARARAT_BINARY_DIR) + "/bin/ararat";
 /// Runs `ararat ARGS` with stdout and stderr captured; returns the exit status.
 int run(const std::string& args, const TempDir& dir, std::string& out, std::string& err) {
     const std::string o = dir / "stdout.txt", e = dir / "stderr.txt";
-    const int rc = std::system(("'" + kArarat + "' " + args + " >'" + o + "' 2>'" + e + "'").c_str());
+    const int rc =
+        std::system(("'" + kArarat + "' " + args + " >'" + o + "' 2>'" + e + "'").c_str());
     auto slurp = [](const std::string& p) {
         std::ifstream in(p);
         std::ostringstream s;
@@ -33,7 +33,8 @@ int run(const std::string& args, const TempDir& dir, std::string& out, std::stri
 }
 }  // namespace
 
-TEST_CASE("ararat info: a bad file gives status 1 and one line 'ararat: file:line: message'", "[reader][cli]") {
+TEST_CASE("ararat info: a bad file gives status 1 and one line 'ararat: file:line: message'",
+          "[reader][cli]") {
     TempDir dir;
     const std::string bad = dir.write("bad.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n");
     std::string out, err;
@@ -51,9 +52,10 @@ TEST_CASE("ararat info: a bad file gives status 1 and one line 'ararat: file:lin
 TEST_CASE("ararat info --json --materials: counts and areas", "[reader][cli]") {
     TempDir dir;
     const std::string lib = dir.write("m.matlib", "srm leaf 0.4\n");
-    const std::string obj = dir.write("s.obj",
-                                      "v 0 0 0\nv 2 0 0\nv 0 2 0\n!{\n#define\ng p\nusemtl leaf\nf 1 2 3\n!}\n"
-                                      "clone 0 0 0 p\nclone 5 0 0 Rz 45 p\nclone 0 5 0 p\n");
+    const std::string obj =
+        dir.write("s.obj",
+                  "v 0 0 0\nv 2 0 0\nv 0 2 0\n!{\n#define\ng p\nusemtl leaf\nf 1 2 3\n!}\n"
+                  "clone 0 0 0 p\nclone 5 0 0 Rz 45 p\nclone 0 5 0 p\n");
     std::string out, err;
     REQUIRE(run("info --json --materials '" + lib + "' '" + obj + "'", dir, out, err) == 0);
     const auto j = nlohmann::json::parse(out);

@@ -16,11 +16,13 @@ const std::string V3 = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";  // lines 1-3
 }
 
 TEST_CASE("reader errors: unknown keyword, with did-you-mean for near misses", "[reader][errors]") {
-    require_parse_error(V3 + "usemat leaf\n", 4, "unknown keyword 'usemat' (did you mean 'usemtl'?)");
+    require_parse_error(V3 + "usemat leaf\n", 4,
+                        "unknown keyword 'usemat' (did you mean 'usemtl'?)");
     require_parse_error("Plane 1 2\n", 1, "(did you mean 'plane'?)");
     require_parse_error("spheroidd 1 2 3\n", 1, "(did you mean 'spheroid'?)");
     require_parse_error("xyzzy\n", 1, "unknown keyword 'xyzzy'");
-    require_parse_error("!{\ntransformation_matrix rotate_about_q_axis 3\n!}\n", 2, "unknown transformation");
+    require_parse_error("!{\ntransformation_matrix rotate_about_q_axis 3\n!}\n", 2,
+                        "unknown transformation");
     require_parse_error("blp 1 2 3 4\n", 1, "not supported");
     require_parse_error("vspheroid 1 2 3\n", 1, "not supported");
     require_parse_error(V3 + "dem -filenme x.tif\n", 4, "(did you mean '-filename'?)");
@@ -37,9 +39,11 @@ TEST_CASE("reader errors: wrong arity", "[reader][errors]") {
     require_parse_error(V3 + "!{\ng a\n!}\nclone 0 0 a\n", 7, "tz is not a finite number");
     require_parse_error(V3 + "!{\ng a\n!}\nclone 0 0 0\n", 7, "missing group name");
     require_parse_error(V3 + "!{\ng a\n!}\nclone 0 0 0 Rz a\n", 7, "missing angle");
-    require_parse_error(V3 + "!{\ng a\n!}\nclone 0 0 0 Transform 1 0 0 a\n", 7, "missing matrix element");
+    require_parse_error(V3 + "!{\ng a\n!}\nclone 0 0 0 Transform 1 0 0 a\n", 7,
+                        "missing matrix element");
     require_parse_error("!{\ntransformation_matrix translate 1 2\n!}\n", 2, "missing translation");
-    require_parse_error("!{\ntransformation_matrix 1 2 3 4 5 6 7 8 9 10 11\n!}\n", 2, "missing matrix element");
+    require_parse_error("!{\ntransformation_matrix 1 2 3 4 5 6 7 8 9 10 11\n!}\n", 2,
+                        "missing matrix element");
     require_parse_error("v 1 2 3 4 5\n", 1, "v takes 3 coordinates");
     require_parse_error("!{ extra\n!}\n", 1, "unexpected 'extra'");
     require_parse_error(V3 + "usemtl\n", 4, "missing material name");
@@ -64,7 +68,8 @@ TEST_CASE("reader errors: index zero or out of range", "[reader][errors]") {
     require_parse_error(V3 + "f 0 1 2\n", 4, "vertex index 0 is invalid");
     require_parse_error(V3 + "f 1 2 4\n", 4, "vertex index 4 out of range (3 vertices so far)");
     require_parse_error(V3 + "f -1 -2 -4\n", 4, "reaches before the first vertex");
-    require_parse_error("f 1 2 3\nv 0 0 0\n", 1, "out of range (0 vertices so far)");  // no forward refs
+    require_parse_error("f 1 2 3\nv 0 0 0\n", 1,
+                        "out of range (0 vertices so far)");  // no forward refs
     require_parse_error(V3 + "sph 7 1\n", 4, "out of range");
     require_parse_error(V3 + "!n 4 0 0 1\n", 4, "out of range");
     require_parse_error(V3 + "!local 0 0 1\n", 4, "index 0 is invalid");
@@ -82,7 +87,8 @@ TEST_CASE("reader errors: undefined group or material", "[reader][errors]") {
 TEST_CASE("reader errors: clone recursion", "[reader][errors]") {
     require_parse_error(V3 + "!{\ng a\nf 1 2 3\nclone 1 0 0 a\n!}\n", 7, "clone recursion");
     // through nested boxes
-    require_parse_error(V3 + "!{\ng a\n!{\ng b\n!{\nclone 0 0 0 a\n!}\n!}\n!}\n", 9, "clone recursion");
+    require_parse_error(V3 + "!{\ng a\n!{\ng b\n!{\nclone 0 0 0 a\n!}\n!}\n!}\n", 9,
+                        "clone recursion");
     // the root group
     require_parse_error("g world\n" + V3 + "clone 0 0 0 world\n", 5, "clone recursion");
 }
@@ -113,7 +119,8 @@ TEST_CASE("reader errors: degenerate geometry", "[reader][errors]") {
     require_parse_error(V3 + "disc 2 1 1\n", 4, "zero vector");  // normal (0,0,0)
     require_parse_error(V3 + "plane 1 2\n", 4, "zero vector");
     require_parse_error("!{\ntransformation_matrix scale 0\n!}\n", 2, "singular");
-    require_parse_error(V3 + "!{\ng a\n!}\nclone 0 0 0 Transform 1 0 0 1 0 0 0 0 1 a\n", 7, "singular");
+    require_parse_error(V3 + "!{\ng a\n!}\nclone 0 0 0 Transform 1 0 0 1 0 0 0 0 1 a\n", 7,
+                        "singular");
     require_parse_error(V3 + "!n 1 0 0 0\n", 4, "zero vector");
 }
 
@@ -121,10 +128,12 @@ TEST_CASE("reader errors: missing files", "[reader][errors]") {
     require_parse_error("#include no_such_file.obj\n", 1, "not found");
     require_parse_error("\nmtllib no_such.matlib\n", 2, "not found");
     require_parse_error("v 0 0 0\ndem -filename no_such.tif\n", 2, "not found");
-    require_error([] { read_scene("/nonexistent/dir/scene.obj"); }, "/nonexistent/dir/scene.obj: ", "cannot open");
+    require_error([] { read_scene("/nonexistent/dir/scene.obj"); },
+                  "/nonexistent/dir/scene.obj: ", "cannot open");
     ReadOptions o;
     o.material_libraries = {"/nonexistent/job.matlib"};
-    require_error([&] { parse_scene_text("", "t.obj", o); }, "/nonexistent/job.matlib: ", "not found");
+    require_error([&] { parse_scene_text("", "t.obj", o); },
+                  "/nonexistent/job.matlib: ", "not found");
     // a directory or a device is not a readable file
     require_parse_error("#include /dev/zero\n", 1, "not found");
     require_parse_error("#include /tmp\n", 1, "not found");
@@ -136,19 +145,24 @@ TEST_CASE("reader errors: recursive #include", "[reader][errors]") {
     dir.write("b.obj", "v 1 0 0\n\n#include a.obj\n");
     require_error([&] { read_scene(dir / "a.obj"); }, dir / "b.obj" + ":3: ", "recursive #include");
     dir.write("self.obj", "#include self.obj\n");
-    require_error([&] { read_scene(dir / "self.obj"); }, dir / "self.obj" + ":1: ", "recursive #include");
+    require_error([&] { read_scene(dir / "self.obj"); },
+                  dir / "self.obj" + ":1: ", "recursive #include");
 }
 
 TEST_CASE("reader errors: binary garbage", "[reader][errors]") {
     std::string text = V3;
     text += std::string("f 1 2\0 3\n", 9);
     require_parse_error(text, 4, "binary data");
-    const std::string junk("\x7f" "ELF\x02\x01\x01\x00\x00\x00", 10);
+    const std::string junk(
+        "\x7f"
+        "ELF\x02\x01\x01\x00\x00\x00",
+        10);
     require_parse_error(std::string_view(junk.data(), junk.size()), 1, "binary data");
     require_parse_error("\x01\x02\x03 4 5\n", 1, "unknown keyword '\\x01\\x02\\x03'");
 }
 
-TEST_CASE("reader errors: material library lines carry the library's file:line", "[reader][errors][materials]") {
+TEST_CASE("reader errors: material library lines carry the library's file:line",
+          "[reader][errors][materials]") {
     TempDir dir;
     dir.write("bad1.matlib", "srm ok 0.5\nsrn leaf 0.4\n");
     dir.write("bad2.matlib", "srm a\n");
@@ -174,27 +188,33 @@ TEST_CASE("reader errors: material library lines carry the library's file:line",
     require_error(lib("bad8.matlib"), dir / "bad8.matlib" + ":2: ", "four 'material weight' pairs");
     require_error(lib("bad9.matlib"), dir / "bad9.matlib" + ":1: ", "key=value");
     require_error(lib("bad10.matlib"), dir / "bad10.matlib" + ":1: ", "bump mode");
-    require_error([&] { read_material_library(dir / "none.matlib", d); }, dir / "none.matlib" + ": ", "not found");
+    require_error([&] { read_material_library(dir / "none.matlib", d); },
+                  dir / "none.matlib" + ": ", "not found");
 }
 
-TEST_CASE("reader errors: surface materials out of range (checked at the end of read_scene)", "[reader][errors][materials]") {
+TEST_CASE("reader errors: surface materials out of range (checked at the end of read_scene)",
+          "[reader][errors][materials]") {
     TempDir dir;
     dir.write("m.matlib",
-              "srm bright 1.2\n"          // 1: used by a surface -> error
-              "srm theta -0.3\n"          // 2: only an RPV parameter carrier -> fine
-              "srm k 1.7\n"               // 3
+              "srm bright 1.2\n"  // 1: used by a surface -> error
+              "srm theta -0.3\n"  // 2: only an RPV parameter carrier -> fine
+              "srm k 1.7\n"       // 3
               "rpv r bright 1 k 1 theta 1 bright 1\n"
-              "srm sum spec.dat\n");      // 5: rho + tau > 1 at 510 nm
+              "srm sum spec.dat\n");  // 5: rho + tau > 1 at 510 nm
     dir.write("spec.dat", "500 0.5 0.4\n510 0.6 0.5\n");
     const std::string ok = dir.write("ok.obj", "mtllib m.matlib\n" + V3 + "usemtl r\nf 1 2 3\n");
     CHECK_NOTHROW(read_scene(ok));
-    const std::string bad = dir.write("bad.obj", "mtllib m.matlib\n" + V3 + "usemtl bright\nf 1 2 3\n");
+    const std::string bad =
+        dir.write("bad.obj", "mtllib m.matlib\n" + V3 + "usemtl bright\nf 1 2 3\n");
     require_error([&] { read_scene(bad); }, dir / "m.matlib" + ":1: ", "outside [0, 1]");
-    const std::string bad2 = dir.write("bad2.obj", "mtllib m.matlib\n" + V3 + "usemtl sum\nf 1 2 3\n");
-    require_error([&] { read_scene(bad2); }, dir / "m.matlib" + ":5: ", "reflectance + transmittance");
+    const std::string bad2 =
+        dir.write("bad2.obj", "mtllib m.matlib\n" + V3 + "usemtl sum\nf 1 2 3\n");
+    require_error([&] { read_scene(bad2); },
+                  dir / "m.matlib" + ":5: ", "reflectance + transmittance");
     // through a mix
     dir.write("mix.matlib", "srm dark 0.1\nsrm hot 1.01\nmix m dark 0.5 hot 0.5\n");
-    const std::string bad3 = dir.write("bad3.obj", "mtllib mix.matlib\n" + V3 + "usemtl m\nf 1 2 3\n");
+    const std::string bad3 =
+        dir.write("bad3.obj", "mtllib mix.matlib\n" + V3 + "usemtl m\nf 1 2 3\n");
     require_error([&] { read_scene(bad3); }, dir / "mix.matlib" + ":2: ", "outside [0, 1]");
     // defined but unused: no error
     const std::string unused = dir.write("unused.obj", "mtllib m.matlib\n" + V3 + "f 1 2 3\n");

@@ -73,9 +73,11 @@ TEST_CASE("fuzz regressions: fuzz_matlib inputs parse or throw ararat::Error", "
         const std::string text = slurp(f);
         SceneDescription d;
         try {
-            parse_material_library_text(text, text.find("newmtl") != std::string::npos ? "fuzz.mtl" : "fuzz.matlib", d);
+            parse_material_library_text(
+                text, text.find("newmtl") != std::string::npos ? "fuzz.mtl" : "fuzz.matlib", d);
             d.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
-            for (std::uint32_t k = 0; k < d.materials.size(); ++k) d.triangles.push_back({{0, 1, 2}, {k, 0}});
+            for (std::uint32_t k = 0; k < d.materials.size(); ++k)
+                d.triangles.push_back({{0, 1, 2}, {k, 0}});
             check_surface_materials(d);
             SUCCEED();
         } catch (const ararat::Error&) {

@@ -70,7 +70,8 @@ TEST_CASE("reader: polygons are fan-triangulated and every triangle is kept", "[
     SECTION("a 1000-gon on one long line -> 998 triangles") {
         std::ostringstream s;
         for (int k = 0; k < 1000; ++k)
-            s << "v " << std::cos(kTwoPi * k / 1000) << ' ' << std::sin(kTwoPi * k / 1000) << " 0\n";
+            s << "v " << std::cos(kTwoPi * k / 1000) << ' ' << std::sin(kTwoPi * k / 1000)
+              << " 0\n";
         s << "f";
         for (int k = 1; k <= 1000; ++k) s << ' ' << k;
         s << "\n";
@@ -78,7 +79,8 @@ TEST_CASE("reader: polygons are fan-triangulated and every triangle is kept", "[
         CHECK(d.triangles.size() == 998);
     }
     SECTION("i/t/n, i//n and i/t forms use only i") {
-        const auto d = parse(tri_vertices() + "v 1 1 0\nvt 0 0\nvn 0 0 1\nf 1/1/1 2//1 3/1\nf 1/1/1 3/1/1 4/1/1\n");
+        const auto d = parse(tri_vertices() +
+                             "v 1 1 0\nvt 0 0\nvn 0 0 1\nf 1/1/1 2//1 3/1\nf 1/1/1 3/1/1 4/1/1\n");
         REQUIRE(d.triangles.size() == 2);
         CHECK(d.triangles[0].v[1] == 1);
         CHECK(d.triangles[1].v[2] == 3);
@@ -94,8 +96,9 @@ TEST_CASE("reader: polygons are fan-triangulated and every triangle is kept", "[
 
 TEST_CASE("reader: CRLF, comments anywhere, blank lines, long lines", "[reader]") {
     std::string big_comment(2'000'000, 'x');
-    const std::string text = "# header\r\n\r\n   v 0 0 0 # a comment\r\nv 1 0 0\t#tab\r\nv 0 1 0#tight\r\n#" +
-                             big_comment + "\r\nf 1 2 3 # face\r\n   \t \r\n";
+    const std::string text =
+        "# header\r\n\r\n   v 0 0 0 # a comment\r\nv 1 0 0\t#tab\r\nv 0 1 0#tight\r\n#" +
+        big_comment + "\r\nf 1 2 3 # face\r\n   \t \r\n";
     const auto d = parse(text);
     CHECK(d.vertices.size() == 3);
     CHECK(d.triangles.size() == 1);
@@ -106,7 +109,8 @@ TEST_CASE("reader: CRLF, comments anywhere, blank lines, long lines", "[reader]"
 }
 
 TEST_CASE("reader: built-in materials and the default material", "[reader][materials]") {
-    const auto d = parse(tri_vertices() + "f 1 2 3\nf 1 2 3\nusemtl TRANSPARENT\nf 1 2 3\nusemtl WHITE\nf 3 2 1\n");
+    const auto d = parse(tri_vertices() +
+                         "f 1 2 3\nf 1 2 3\nusemtl TRANSPARENT\nf 1 2 3\nusemtl WHITE\nf 3 2 1\n");
     REQUIRE(d.materials.size() >= 2);
     CHECK(d.materials[0].name == "WHITE");
     CHECK(d.materials[0].kind == MaterialDesc::Kind::srm);
@@ -119,7 +123,8 @@ TEST_CASE("reader: built-in materials and the default material", "[reader][mater
     CHECK(d.triangles[2].tag.material == 1);
     CHECK(d.triangles[3].tag.material == 0);
     int default_warnings = 0;
-    for (const auto& w : d.warnings) default_warnings += w.find("no 'usemtl' in effect") != std::string::npos;
+    for (const auto& w : d.warnings)
+        default_warnings += w.find("no 'usemtl' in effect") != std::string::npos;
     CHECK(default_warnings == 1);
     CHECK(d.warnings[0].rfind("t.obj:4: ", 0) == 0);
 }
@@ -128,19 +133,20 @@ TEST_CASE("reader: usemtl scoping ends with the box", "[reader][materials]") {
     const std::string text = tri_vertices() +
                              "usemtl a\n"
                              "!{\n"
-                             "  f 1 2 3\n"      // a
+                             "  f 1 2 3\n"  // a
                              "  usemtl b\n"
-                             "  f 1 2 3\n"      // b
+                             "  f 1 2 3\n"  // b
                              "  !{\n"
-                             "    f 1 2 3\n"    // b (inherited)
+                             "    f 1 2 3\n"  // b (inherited)
                              "    usemtl c\n"
-                             "    f 1 2 3\n"    // c
+                             "    f 1 2 3\n"  // c
                              "  !}\n"
-                             "  f 1 2 3\n"      // b again
+                             "  f 1 2 3\n"  // b again
                              "!}\n"
-                             "f 1 2 3\n";       // a again
+                             "f 1 2 3\n";  // a again
     const auto d = parse(text, /*require_materials=*/false);
-    const std::uint32_t a = find_material(d, "a"), b = find_material(d, "b"), c = find_material(d, "c");
+    const std::uint32_t a = find_material(d, "a"), b = find_material(d, "b"),
+                        c = find_material(d, "c");
     REQUIRE(a != kNone);
     REQUIRE(b != kNone);
     REQUIRE(c != kNone);
@@ -197,19 +203,21 @@ TEST_CASE("reader: duplicate group names warn; clones use the first group", "[re
 
 namespace {
 const char* kPlant = "v 0 0 0\nv 1 0 0\nv 0 1 0\n!{\n#define\ng plant\nf 1 2 3\n!}\n";
-Vec3d clone_of(const SceneDescription& d, std::size_t i, Vec3d p) { return d.clones.at(i).transform.apply_point(p); }
+Vec3d clone_of(const SceneDescription& d, std::size_t i, Vec3d p) {
+    return d.clones.at(i).transform.apply_point(p);
+}
 }  // namespace
 
 TEST_CASE("reader: clone forms", "[reader][clone]") {
     const std::string text = std::string(kPlant) +
-                             "clone 1 2 3 plant\n"                                 // 0: translation
-                             "clone 0 0 0 Rz 90 plant\n"                           // 1
-                             "clone 0 0 0 Rx 90 Rz 90 plant # Rx first, then Rz\n" // 2
-                             "clone 0 0 0 Rz 90 Rx 90 plant#no space\n"            // 3
-                             "clone 5 0 0 90 plant\n"                              // 4: legacy bare angle
-                             "clone 0 0 0 Transform 0 -1 0 1 0 0 0 0 1 plant\n"    // 5: row-major
+                             "clone 1 2 3 plant\n"        // 0: translation
+                             "clone 0 0 0 Rz 90 plant\n"  // 1
+                             "clone 0 0 0 Rx 90 Rz 90 plant # Rx first, then Rz\n"  // 2
+                             "clone 0 0 0 Rz 90 Rx 90 plant#no space\n"             // 3
+                             "clone 5 0 0 90 plant\n"  // 4: legacy bare angle
+                             "clone 0 0 0 Transform 0 -1 0 1 0 0 0 0 1 plant\n"  // 5: row-major
                              "clone 0 0 1 Ry 90 Transform 2 0 0 0 1 0 0 0 1 plant\n"  // 6
-                             "clone +1 -2 3e0 plant   # signs and exponents\n";    // 7
+                             "clone +1 -2 3e0 plant   # signs and exponents\n";       // 7
     const auto d = parse(text);
     REQUIRE(d.clones.size() == 8);
     for (const auto& c : d.clones) {
@@ -245,8 +253,9 @@ TEST_CASE("reader: nested clones resolve to group indices", "[reader][clone]") {
 
 TEST_CASE("reader: #include parses in place, indices count over all files", "[reader][include]") {
     TempDir dir;
-    dir.write("parts/leaf.obj",
-              "v 0 0 1\nv 1 0 1\nv 0 1 1\nf -3 -2 -1\nusemtl TRANSPARENT\n!{\ng inc\nf 1 2 3\n!}\n");
+    dir.write(
+        "parts/leaf.obj",
+        "v 0 0 1\nv 1 0 1\nv 0 1 1\nf -3 -2 -1\nusemtl TRANSPARENT\n!{\ng inc\nf 1 2 3\n!}\n");
     const std::string main = dir.write("main.obj",
                                        "v 9 9 9\n"
                                        "!{\n"
@@ -277,49 +286,70 @@ TEST_CASE("reader: transformation_matrix forms compose in order", "[reader][tran
         const auto d = parse("!{\n" + stmts + "!}\n");
         return d.groups.at(1).transform;
     };
-    CHECK(near(group_transform("transformation_matrix scale 2\n").apply_point({1, 2, 3}), {2, 4, 6}));
-    CHECK(near(group_transform("transformation_matrix translate 1 2 3\n").apply_point({0, 0, 0}), {1, 2, 3}));
-    CHECK(near(group_transform("transformation_matrix rotate_about_z_axis 90\n").apply_point({1, 0, 0}), {0, 1, 0}));
-    CHECK(near(group_transform("transformation_matrix rotate_about_x_axis 90\n").apply_point({0, 1, 0}), {0, 0, 1}));
-    CHECK(near(group_transform("transformation_matrix rotate_about_y_axis 90\n").apply_point({0, 0, 1}), {1, 0, 0}));
-    CHECK(near(group_transform("transformation_matrix scale_differential 1 2 3\n").apply_point({1, 1, 1}), {1, 2, 3}));
+    CHECK(
+        near(group_transform("transformation_matrix scale 2\n").apply_point({1, 2, 3}), {2, 4, 6}));
+    CHECK(near(group_transform("transformation_matrix translate 1 2 3\n").apply_point({0, 0, 0}),
+               {1, 2, 3}));
+    CHECK(near(
+        group_transform("transformation_matrix rotate_about_z_axis 90\n").apply_point({1, 0, 0}),
+        {0, 1, 0}));
+    CHECK(near(
+        group_transform("transformation_matrix rotate_about_x_axis 90\n").apply_point({0, 1, 0}),
+        {0, 0, 1}));
+    CHECK(near(
+        group_transform("transformation_matrix rotate_about_y_axis 90\n").apply_point({0, 0, 1}),
+        {1, 0, 0}));
+    CHECK(near(
+        group_transform("transformation_matrix scale_differential 1 2 3\n").apply_point({1, 1, 1}),
+        {1, 2, 3}));
     // 12 numbers: columns (1,2,3), (4,5,6), (7,8,10), then translation (10,20,30)
     const Transform m = group_transform("transformation_matrix 1 2 3 4 5 6 7 8 10 10 20 30\n");
     CHECK(near(m.apply_point({1, 0, 0}), {11, 22, 33}));
     CHECK(near(m.apply_point({0, 1, 0}), {14, 25, 36}));
     CHECK(near(m.apply_point({0, 0, 1}), {17, 28, 40}));
-    CHECK(near(group_transform("transformation_matrix transformation_matrix 1 0 0 0 1 0 0 0 1 4 5 6\n").apply_point({0, 0, 0}),
-               {4, 5, 6}));
+    CHECK(near(
+        group_transform("transformation_matrix transformation_matrix 1 0 0 0 1 0 0 0 1 4 5 6\n")
+            .apply_point({0, 0, 0}),
+        {4, 5, 6}));
     // translate first, then rotate: the origin goes to (1,0,0), then to (0,1,0)
-    CHECK(near(group_transform("transformation_matrix translate 1 0 0\ntransformation_matrix rotate_about_z_axis 90\n")
-                   .apply_point({0, 0, 0}),
-               {0, 1, 0}));
+    CHECK(near(
+        group_transform(
+            "transformation_matrix translate 1 0 0\ntransformation_matrix rotate_about_z_axis 90\n")
+            .apply_point({0, 0, 0}),
+        {0, 1, 0}));
     // legacy fix-point forms
-    CHECK(near(group_transform("transformation_matrix rotate_about_z_axis_fix_point 90 1 0 0\n").apply_point({2, 0, 0}),
+    CHECK(near(group_transform("transformation_matrix rotate_about_z_axis_fix_point 90 1 0 0\n")
+                   .apply_point({2, 0, 0}),
                {1, 1, 0}));
-    CHECK(near(group_transform("transformation_matrix scale_fix_point 2 1 1 1\n").apply_point({2, 1, 1}), {3, 1, 1}));
-    CHECK(near(group_transform("transformation_matrix rotate_about_arbitrary_axis 0 0 5 90 0 0 0\n").apply_point({1, 0, 0}),
+    CHECK(near(
+        group_transform("transformation_matrix scale_fix_point 2 1 1 1\n").apply_point({2, 1, 1}),
+        {3, 1, 1}));
+    CHECK(near(group_transform("transformation_matrix rotate_about_arbitrary_axis 0 0 5 90 0 0 0\n")
+                   .apply_point({1, 0, 0}),
                {0, 1, 0}));
     // at the top level it is the root group's transform
-    CHECK(near(parse("transformation_matrix translate 0 0 7\n").groups[0].transform.apply_point({0, 0, 0}), {0, 0, 7}));
+    CHECK(near(
+        parse("transformation_matrix translate 0 0 7\n").groups[0].transform.apply_point({0, 0, 0}),
+        {0, 0, 7}));
 }
 
 TEST_CASE("reader: quadric and other primitives", "[reader][primitives]") {
     TempDir dir;
     dir.write("terrain.hips", "HIPS\n");  // the DEM raster is read elsewhere; it must exist
-    const std::string obj = dir.write("p.obj",
-                                      "v 0 0 0\n"
-                                      "v 0 0 1\n"
-                                      "sph 1 0.5\n"
-                                      "cyl 1 2 0.1\n"
-                                      "ccyl -2 -1 0.2\n"
-                                      "disc 1 2 0.3\n"
-                                      "disk 1 -1 0.4\n"
-                                      "ell 1 1 2 3\n"
-                                      "spheroid 1 2 0.25\n"
-                                      "plane -1 -2\n"
-                                      "dem -filename terrain.hips -extent 100 200 -origin 1 2 3 -v 2.5\n"
-                                      "dem -origin 5 6 -filename terrain.hips\n");
+    const std::string obj =
+        dir.write("p.obj",
+                  "v 0 0 0\n"
+                  "v 0 0 1\n"
+                  "sph 1 0.5\n"
+                  "cyl 1 2 0.1\n"
+                  "ccyl -2 -1 0.2\n"
+                  "disc 1 2 0.3\n"
+                  "disk 1 -1 0.4\n"
+                  "ell 1 1 2 3\n"
+                  "spheroid 1 2 0.25\n"
+                  "plane -1 -2\n"
+                  "dem -filename terrain.hips -extent 100 200 -origin 1 2 3 -v 2.5\n"
+                  "dem -origin 5 6 -filename terrain.hips\n");
     const auto d = read_scene(obj);
     REQUIRE(d.spheres.size() == 1);
     CHECK(d.spheres[0].centre == 0);
@@ -366,7 +396,8 @@ TEST_CASE("reader: !n and !local per-vertex data", "[reader]") {
 
 TEST_CASE("reader: plain OBJ loads; ignored statements are warned once", "[reader][obj]") {
     const auto d = parse(
-        "# Blender export\no Cube\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0 1.0\nvt 0 0\nvt 1 0\nvn 0 0 1\nvn 0 0 1\n"
+        "# Blender export\no Cube\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0 1.0\nvt 0 0\nvt 1 0\nvn 0 0 "
+        "1\nvn 0 0 1\n"
         "g cube side\ns 1\nf 1/1/1 2/2/1 3/1/1 4/2/1\ns off\nl 1 2\n");
     CHECK(d.vertices.size() == 4);
     CHECK(d.triangles.size() == 2);
@@ -386,9 +417,10 @@ TEST_CASE("reader: mtllib relative to the object folder, then MATLIB", "[reader]
     TempDir dir;
     dir.write("scene/local.matlib", "srm near 0.25\n");
     dir.write("lib/shared.matlib", "srm far 0.5\n");
-    const std::string obj = dir.write("scene/s.obj",
-                                      "mtllib local.matlib\nmtllib shared.matlib\nv 0 0 0\nv 1 0 0\nv 0 1 0\n"
-                                      "usemtl near\nf 1 2 3\nusemtl far\nf 1 2 3\n");
+    const std::string obj =
+        dir.write("scene/s.obj",
+                  "mtllib local.matlib\nmtllib shared.matlib\nv 0 0 0\nv 1 0 0\nv 0 1 0\n"
+                  "usemtl near\nf 1 2 3\nusemtl far\nf 1 2 3\n");
     ReadOptions o;
     o.matlib_env = dir / "lib";
     const auto d = read_scene(obj, o);
@@ -405,12 +437,15 @@ TEST_CASE("reader: mtllib relative to the object folder, then MATLIB", "[reader]
     reader_test::require_error([&] { read_scene(obj); }, obj + ":2: ", "shared.matlib");
 }
 
-TEST_CASE("reader: job libraries come first and win over the object's mtllib", "[reader][materials]") {
+TEST_CASE("reader: job libraries come first and win over the object's mtllib",
+          "[reader][materials]") {
     TempDir dir;
     const std::string job_lib = dir.write("job.matlib", "srm leaf 0.1\n");
     dir.write("obj.matlib", "srm leaf 0.9\nsrm soil 0.2\n");
-    const std::string obj = dir.write("s.obj", "mtllib obj.matlib\nmtllib obj.matlib\nv 0 0 0\nv 1 0 0\nv 0 1 0\n"
-                                               "usemtl leaf\nf 1 2 3\nusemtl soil\nf 1 2 3\n");
+    const std::string obj =
+        dir.write("s.obj",
+                  "mtllib obj.matlib\nmtllib obj.matlib\nv 0 0 0\nv 1 0 0\nv 0 1 0\n"
+                  "usemtl leaf\nf 1 2 3\nusemtl soil\nf 1 2 3\n");
     ReadOptions o;
     o.material_libraries = {job_lib};
     const auto d = read_scene(obj, o);
@@ -425,7 +460,8 @@ TEST_CASE("reader: job libraries come first and win over the object's mtllib", "
 TEST_CASE("reader: undefined materials are placeholders when not required", "[reader][materials]") {
     TempDir dir;
     dir.write("late.matlib", "srm leaf 0.3\n");
-    const std::string obj = dir.write("s.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl leaf\nf 1 2 3\nmtllib late.matlib\n");
+    const std::string obj =
+        dir.write("s.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl leaf\nf 1 2 3\nmtllib late.matlib\n");
     ReadOptions o;
     o.require_materials = false;
     const auto d = read_scene(obj, o);

@@ -59,9 +59,13 @@ TEST_CASE("matlib: srm constant, spectrum file with and without transmittance, P
 
 TEST_CASE("matlib: the real spectra of the librat repository", "[matlib]") {
     TempDir dir;
-    const std::string lib = dir.write("real.matlib", "srm leaf " + kShared + "/spectra/leaf.dat\n"
-                                                     "srm soil " + kShared + "/spectra/price_soil.dat\n"
-                                                     "srm bark " + kShared + "/spectra/LOPEX_bark.dat\n");
+    const std::string lib = dir.write("real.matlib", "srm leaf " + kShared +
+                                                         "/spectra/leaf.dat\n"
+                                                         "srm soil " +
+                                                         kShared +
+                                                         "/spectra/price_soil.dat\n"
+                                                         "srm bark " +
+                                                         kShared + "/spectra/LOPEX_bark.dat\n");
     SceneDescription d;
     read_material_library(lib, d);
     const auto& leaf = mat(d, "leaf");
@@ -82,17 +86,18 @@ TEST_CASE("matlib: transparent, mix, rpv (both forms), vpd, bump", "[matlib]") {
     TempDir dir;
     dir.write("rho.dat", "500 0.1\n600 0.2\n");
     dir.write("bumps.tif", "not read here");
-    const std::string lib = dir.write("m.matlib",
-                                      "transparent hole\n"
-                                      "srm a 0.2\nsrm b 0.6\nsrm c 0.4\n"
-                                      "mix m3 a 0.5 b 0.25 c 0.25\n"
-                                      "srm p_rho0 0.1\nsrm p_k 0.8\nsrm p_theta -0.2\nsrm p_rhoc 0.3\n"
-                                      "rpv legacy p_rho0 0.5 p_k 1 p_theta 2 p_rhoc 1\n"
-                                      "rpv modern rho0=rho.dat k=0.7 theta=-0.1\n"
-                                      "rpv modern2 theta=-0.1 rhoc=0.05 k=1.2 rho0=0.02\n"
-                                      "vpd canopy omega=0.9 theta_hg=-0.1 lad=1.5 r=0.05 chi=0.3\n"
-                                      "bump rough bumps.tif u\n"
-                                      "bump rough2 bumps.tif\n");
+    const std::string lib =
+        dir.write("m.matlib",
+                  "transparent hole\n"
+                  "srm a 0.2\nsrm b 0.6\nsrm c 0.4\n"
+                  "mix m3 a 0.5 b 0.25 c 0.25\n"
+                  "srm p_rho0 0.1\nsrm p_k 0.8\nsrm p_theta -0.2\nsrm p_rhoc 0.3\n"
+                  "rpv legacy p_rho0 0.5 p_k 1 p_theta 2 p_rhoc 1\n"
+                  "rpv modern rho0=rho.dat k=0.7 theta=-0.1\n"
+                  "rpv modern2 theta=-0.1 rhoc=0.05 k=1.2 rho0=0.02\n"
+                  "vpd canopy omega=0.9 theta_hg=-0.1 lad=1.5 r=0.05 chi=0.3\n"
+                  "bump rough bumps.tif u\n"
+                  "bump rough2 bumps.tif\n");
     SceneDescription d;
     read_material_library(lib, d);
     CHECK(mat(d, "hole").kind == MaterialDesc::Kind::transparent);
@@ -103,7 +108,7 @@ TEST_CASE("matlib: transparent, mix, rpv (both forms), vpd, bump", "[matlib]") {
     CHECK(m3.weights == std::vector<double>{0.5, 0.25, 0.25});
     const auto& legacy = mat(d, "legacy");
     CHECK(legacy.kind == MaterialDesc::Kind::rpv);
-    CHECK(legacy.rpv_rho0(550) == Approx(0.05));    // reflectance column times the weight
+    CHECK(legacy.rpv_rho0(550) == Approx(0.05));  // reflectance column times the weight
     CHECK(legacy.rpv_k(550) == Approx(0.8));
     CHECK(legacy.rpv_theta(550) == Approx(-0.4));
     CHECK(legacy.rpv_rhoc(550) == Approx(0.3));
@@ -133,7 +138,8 @@ TEST_CASE("matlib: matmap reads the .matmap file (the real leaf.matmap)", "[matl
     TempDir dir;
     dir.write("refl/leaf.matmap", slurp(kShared + "/spectra/leaf.matmap"));
     dir.write("refl/BPS1_C.hips", slurp(kShared + "/hipl/BPS1_C.hips"));
-    const std::string lib = dir.write("m.matlib", "srm leaf 0.4\nmatmap leafmap refl/leaf.matmap\n");
+    const std::string lib =
+        dir.write("m.matlib", "srm leaf 0.4\nmatmap leafmap refl/leaf.matmap\n");
     SceneDescription d;
     read_material_library(lib, d);
     const auto& m = mat(d, "leafmap");
@@ -151,8 +157,10 @@ TEST_CASE("matlib: matmap reads the .matmap file (the real leaf.matmap)", "[matl
     // surfaces using the map: its DN materials must exist (checked with the scene)
     dir.write("bad.matmap", "material_map: maps/mask.hips\nattributes:\n1 nosuch\n");
     const std::string lib3 = dir.write("m3.matlib", "matmap bad bad.matmap\n");
-    const std::string obj = dir.write("s.obj", "mtllib m3.matlib\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl bad\nf 1 2 3\n");
-    reader_test::require_error([&] { read_scene(obj); }, lib3 + ":1: ", "undefined material 'nosuch'");
+    const std::string obj =
+        dir.write("s.obj", "mtllib m3.matlib\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl bad\nf 1 2 3\n");
+    reader_test::require_error([&] { read_scene(obj); },
+                               lib3 + ":1: ", "undefined material 'nosuch'");
 }
 
 TEST_CASE("matlib: file names resolve from the library folder, then MATLIB", "[matlib]") {
@@ -179,11 +187,13 @@ TEST_CASE("matlib: redefinitions keep the first; Wavefront MTL for plain OBJ", "
     CHECK(d.warnings.size() == 2);
     CHECK(d.warnings[0].rfind("x.matlib:2: ", 0) == 0);
     SceneDescription m;
-    parse_material_library_text("# Blender MTL\nnewmtl green\nNs 250\nKa 1 1 1\nKd 0.1 0.5 0.3\nillum 2\nnewmtl plain\n",
-                                "cube.mtl", m);
+    parse_material_library_text(
+        "# Blender MTL\nnewmtl green\nNs 250\nKa 1 1 1\nKd 0.1 0.5 0.3\nillum 2\nnewmtl plain\n",
+        "cube.mtl", m);
     CHECK(mat(m, "green").reflectance(0) == Approx(0.3));
     CHECK(mat(m, "plain").reflectance(0) == 1.0);
     CHECK(m.warnings.size() == 1);
     SceneDescription n;
-    reader_test::require_error([&] { parse_material_library_text("newmtl x\n", "x.matlib", n); }, "x.matlib:1: ", "MTL");
+    reader_test::require_error([&] { parse_material_library_text("newmtl x\n", "x.matlib", n); },
+                               "x.matlib:1: ", "MTL");
 }

@@ -56,12 +56,14 @@ TEST_CASE("stats: ellipsoid area against closed forms and quadrature", "[stats]"
     // prolate spheroid a = b = 1, c = 2: 2 pi a^2 (1 + c/(a e) asin e)
     {
         const double e = std::sqrt(1 - 1.0 / 4);
-        CHECK(ellipsoid_area(1, 1, 2) == Approx(2 * kPi * (1 + 2 / e * std::asin(e))).epsilon(1e-13));
+        CHECK(ellipsoid_area(1, 1, 2) ==
+              Approx(2 * kPi * (1 + 2 / e * std::asin(e))).epsilon(1e-13));
     }
     // oblate a = b = 2, c = 1: 2 pi a^2 (1 + (1 - e^2)/e atanh e)
     {
         const double e = std::sqrt(1 - 1.0 / 4);
-        CHECK(ellipsoid_area(2, 1, 2) == Approx(2 * kPi * 4 * (1 + (1 - e * e) / e * std::atanh(e))).epsilon(1e-13));
+        CHECK(ellipsoid_area(2, 1, 2) ==
+              Approx(2 * kPi * 4 * (1 + (1 - e * e) / e * std::atanh(e))).epsilon(1e-13));
     }
     CHECK(ellipsoid_area(1, 2, 3) == Approx(brute_ellipsoid_area(1, 2, 3)).epsilon(2e-6));
     CHECK(ellipsoid_area(0.1, 5, 1) == Approx(brute_ellipsoid_area(0.1, 5, 1)).epsilon(2e-5));
@@ -71,8 +73,9 @@ TEST_CASE("stats: ellipsoid area against closed forms and quadrature", "[stats]"
 TEST_CASE("stats: counts through nested clones; #define only through clones", "[stats]") {
     const std::string text =
         "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n"
-        "!{\n#define\ng leaf\nf 1 2 3\nf 1 2 4\n!}\n"                                // 2 triangles
-        "!{\n#define\ng twig\ndisc 1 4 0.1\nclone 0 0 0 leaf\nclone 1 0 0 leaf\nclone 2 0 0 leaf\n!}\n"
+        "!{\n#define\ng leaf\nf 1 2 3\nf 1 2 4\n!}\n"  // 2 triangles
+        "!{\n#define\ng twig\ndisc 1 4 0.1\nclone 0 0 0 leaf\nclone 1 0 0 leaf\nclone 2 0 0 "
+        "leaf\n!}\n"
         "!{\ng tree\nclone 0 0 0 twig\nclone 5 0 0 Rz 90 twig\nsph 1 1\n!}\n";
     const auto d = parse(text);
     const SceneStats s = compute_scene_stats(d);
@@ -92,21 +95,30 @@ TEST_CASE("stats: counts through nested clones; #define only through clones", "[
 
 TEST_CASE("stats: areas through group and clone transforms", "[stats]") {
     SECTION("triangle under scale_differential: exact") {
-        const auto d = parse("!{\ntransformation_matrix scale_differential 2 3 1\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n!}\n");
+        const auto d = parse(
+            "!{\ntransformation_matrix scale_differential 2 3 1\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 "
+            "3\n!}\n");
         CHECK(compute_scene_stats(d).total_area == Approx(0.5 * 6).epsilon(1e-14));
     }
     SECTION("a disc under a clone Transform diag(2,1,1)") {
-        const auto d = parse("!{\n#define\ng d\nv 0 0 0\nv 0 0 1\ndisc 1 2 1\n!}\nclone 0 0 0 Transform 2 0 0 0 1 0 0 0 1 d\n");
+        const auto d = parse(
+            "!{\n#define\ng d\nv 0 0 0\nv 0 0 1\ndisc 1 2 1\n!}\nclone 0 0 0 Transform 2 0 0 0 1 0 "
+            "0 0 1 d\n");
         CHECK(compute_scene_stats(d).total_area == Approx(2 * kPi).epsilon(1e-14));
     }
     SECTION("a unit sphere stretched to the prolate spheroid (1, 1, 2)") {
-        const auto d = parse("!{\ntransformation_matrix scale_differential 1 1 2\nv 0 0 0\nsph 1 1\n!}\n");
+        const auto d =
+            parse("!{\ntransformation_matrix scale_differential 1 1 2\nv 0 0 0\nsph 1 1\n!}\n");
         const double e = std::sqrt(3.0) / 2;
-        CHECK(compute_scene_stats(d).total_area == Approx(2 * kPi * (1 + 2 / e * std::asin(e))).epsilon(1e-12));
+        CHECK(compute_scene_stats(d).total_area ==
+              Approx(2 * kPi * (1 + 2 / e * std::asin(e))).epsilon(1e-12));
     }
     SECTION("an open cylinder stretched to an elliptic cylinder: perimeter x height") {
-        const auto d = parse("!{\ntransformation_matrix scale_differential 2 1 1\nv 0 0 0\nv 0 0 3\ncyl 1 2 1\n!}\n");
-        CHECK(compute_scene_stats(d).total_area == Approx(3 * ellipse_perimeter(2, 1)).epsilon(1e-10));
+        const auto d = parse(
+            "!{\ntransformation_matrix scale_differential 2 1 1\nv 0 0 0\nv 0 0 3\ncyl 1 2 "
+            "1\n!}\n");
+        CHECK(compute_scene_stats(d).total_area ==
+              Approx(3 * ellipse_perimeter(2, 1)).epsilon(1e-10));
     }
     SECTION("similarity transforms scale areas by s^2; closed cylinders add both caps") {
         const auto d = parse(
@@ -117,7 +129,8 @@ TEST_CASE("stats: areas through group and clone transforms", "[stats]") {
         const double e = std::sqrt(0.75);
         const double spheroid = 2 * kPi * 0.25 * (1 + 1 / (0.5 * e) * std::asin(e));
         const double ell = brute_ellipsoid_area(1, 2, 3);
-        CHECK(compute_scene_stats(d).total_area == Approx(9 * (cyl + spheroid + ell)).epsilon(2e-6));
+        CHECK(compute_scene_stats(d).total_area ==
+              Approx(9 * (cyl + spheroid + ell)).epsilon(2e-6));
     }
 }
 
@@ -136,7 +149,8 @@ TEST_CASE("stats: exact world bounds", "[stats]") {
         CHECK(b.hi == Vec3d{2, 3, 7});
     }
     SECTION("a spheroid turned by a clone Rx 90") {
-        const auto d = parse("!{\n#define\ng s\nv 0 0 0\nv 0 0 4\nspheroid 1 2 1\n!}\nclone 0 0 0 Rx 90 s\n");
+        const auto d =
+            parse("!{\n#define\ng s\nv 0 0 0\nv 0 0 4\nspheroid 1 2 1\n!}\nclone 0 0 0 Rx 90 s\n");
         const auto b = compute_scene_stats(d).bounds;
         // the tip (0,0,4) goes to (0,-4,0)
         CHECK(b.lo.x == Approx(-1));
@@ -146,7 +160,8 @@ TEST_CASE("stats: exact world bounds", "[stats]") {
         CHECK(b.hi.z == Approx(1));
     }
     SECTION("cylinder, sphere; planes leave the bounds open") {
-        const auto s = compute_scene_stats(parse("v 0 0 0\nv 0 0 2\ncyl 1 2 1\nv 5 0 0\nsph -1 0.5\nplane 2 1\n"));
+        const auto s = compute_scene_stats(
+            parse("v 0 0 0\nv 0 0 2\ncyl 1 2 1\nv 5 0 0\nsph -1 0.5\nplane 2 1\n"));
         CHECK(s.bounds.lo == Vec3d{-1, -1, -0.5});
         CHECK(s.bounds.hi == Vec3d{5.5, 1, 2});
         CHECK(s.unbounded);
@@ -161,7 +176,9 @@ TEST_CASE("stats: exact world bounds", "[stats]") {
 }
 
 TEST_CASE("stats: areas by material and description memory", "[stats]") {
-    const auto d = parse("v 0 0 0\nv 2 0 0\nv 0 2 0\nusemtl TRANSPARENT\nf 1 2 3\nusemtl WHITE\nf 1 2 3\nf 1 2 3\n", false);
+    const auto d = parse(
+        "v 0 0 0\nv 2 0 0\nv 0 2 0\nusemtl TRANSPARENT\nf 1 2 3\nusemtl WHITE\nf 1 2 3\nf 1 2 3\n",
+        false);
     const SceneStats s = compute_scene_stats(d);
     REQUIRE(s.materials.size() == 2);
     CHECK(material_area(s, "WHITE") == Approx(4));

@@ -16,11 +16,13 @@ namespace detail {
 
 namespace {
 
-constexpr const char* kMatlibKeywords[] = {"srm", "transparent", "mix", "rpv", "vpd", "matmap", "bump", "newmtl"};
-constexpr const char* kMtlIgnored[] = {"Ka", "Ks", "Ke", "Ns", "Ni", "d", "Tr", "Tf", "illum",
-                                       "map_Ka", "map_Kd", "map_Ks", "map_Ns", "map_d", "map_bump",
-                                       "bump", "disp", "decal", "refl", "sharpness", "Pr", "Pm",
-                                       "Ps", "Pc", "Pcr", "aniso", "anisor", "norm"};
+constexpr const char* kMatlibKeywords[] = {"srm", "transparent", "mix",  "rpv",
+                                           "vpd", "matmap",      "bump", "newmtl"};
+constexpr const char* kMtlIgnored[] = {
+    "Ka",       "Ks",    "Ke",     "Ns",     "Ni",     "d",         "Tr",
+    "Tf",       "illum", "map_Ka", "map_Kd", "map_Ks", "map_Ns",    "map_d",
+    "map_bump", "bump",  "disp",   "decal",  "refl",   "sharpness", "Pr",
+    "Pm",       "Ps",    "Pc",     "Pcr",    "aniso",  "anisor",    "norm"};
 
 Tabulated constant_table(double v) { return Tabulated{{0.0}, {v}}; }
 
@@ -31,8 +33,8 @@ struct SpectrumFile {
 
 /// Rows `wavelength reflectance [transmittance]`, `#` comments and blank lines allowed; every
 /// row has the same number of columns; wavelengths strictly increase.
-SpectrumFile read_spectrum(SceneDescription& d, const std::string& path, const std::string& err_file,
-                           int err_line) {
+SpectrumFile read_spectrum(SceneDescription& d, const std::string& path,
+                           const std::string& err_file, int err_line) {
     const std::string text = read_whole_file(path, err_file, err_line);
     reject_binary(text, path);
     add_file(d, path);
@@ -47,20 +49,23 @@ SpectrumFile read_spectrum(SceneDescription& d, const std::string& path, const s
         std::size_t n = 0;
         while (tk.next(t)) {
             if (n == 3)
-                throw ParseError(path, int(lines.line_number()),
-                                 "spectrum rows are 'wavelength reflectance [transmittance]': too many columns");
+                throw ParseError(
+                    path, int(lines.line_number()),
+                    "spectrum rows are 'wavelength reflectance [transmittance]': too many columns");
             if (!parse_double(t, v[n]))
                 throw ParseError(path, int(lines.line_number()), "not a number: " + show(t));
             ++n;
         }
         if (n == 0) continue;
         if (n == 1)
-            throw ParseError(path, int(lines.line_number()),
-                             "spectrum rows are 'wavelength reflectance [transmittance]': one column");
+            throw ParseError(
+                path, int(lines.line_number()),
+                "spectrum rows are 'wavelength reflectance [transmittance]': one column");
         if (columns == 0) columns = n;
         if (n != columns)
             throw ParseError(path, int(lines.line_number()),
-                             "row has " + std::to_string(n) + " columns, earlier rows " + std::to_string(columns));
+                             "row has " + std::to_string(n) + " columns, earlier rows " +
+                                 std::to_string(columns));
         if (!s.refl.x.empty() && !(v[0] > s.refl.x.back()))
             throw ParseError(path, int(lines.line_number()), "wavelengths must increase");
         if (!(v[0] > 0))
@@ -105,8 +110,12 @@ public:
     }
 
 private:
-    [[noreturn]] void fail(const std::string& msg) const { throw ParseError(display_, int(line_), msg); }
-    void warn(const std::string& msg) { add_warning(d_, display_ + ":" + std::to_string(line_) + ": " + msg); }
+    [[noreturn]] void fail(const std::string& msg) const {
+        throw ParseError(display_, int(line_), msg);
+    }
+    void warn(const std::string& msg) {
+        add_warning(d_, display_ + ":" + std::to_string(line_) + ": " + msg);
+    }
 
     std::string_view need(Tokens& tk, const char* what) {
         std::string_view t;
@@ -128,7 +137,9 @@ private:
         std::vector<std::string> bases{base_dir_};
         if (!matlib_dir_.empty()) bases.push_back(matlib_dir_);
         const std::string r = resolve_file(name, bases, &tried);
-        if (r.empty()) throw IoError(display_, int(line_), "file " + show(name) + " not found (looked for " + tried + ")");
+        if (r.empty())
+            throw IoError(display_, int(line_),
+                          "file " + show(name) + " not found (looked for " + tried + ")");
         return r;
     }
 
@@ -198,7 +209,8 @@ private:
         }
         if (kw == "newmtl") return newmtl(tk);
         if (kw == "Kd") return kd(tk);
-        if (std::find(std::begin(kMtlIgnored), std::end(kMtlIgnored), kw) != std::end(kMtlIgnored) &&
+        if (std::find(std::begin(kMtlIgnored), std::end(kMtlIgnored), kw) !=
+                std::end(kMtlIgnored) &&
             mtl_mode_)
             return mtl_ignored(kw);
         fail("unknown material-library keyword " + show(kw) + did_you_mean(kw, kMatlibKeywords));
@@ -206,12 +218,14 @@ private:
 
     void srm(Tokens& tk) {
         const std::string_view name = need(tk, "material name (syntax: srm NAME FILE|VALUE [P_T])");
-        const std::string_view src = need(tk, "reflectance file or value (syntax: srm NAME FILE|VALUE [P_T])");
+        const std::string_view src =
+            need(tk, "reflectance file or value (syntax: srm NAME FILE|VALUE [P_T])");
         double p_t = -1.0;
         std::string_view t;
         if (tk.next(t)) {
             if (!parse_double(t, p_t)) fail("P_T is not a number: " + show(t));
-            if (p_t < 0 || p_t > 1) fail("P_T (probability of sampling transmission) must be in [0, 1]");
+            if (p_t < 0 || p_t > 1)
+                fail("P_T (probability of sampling transmission) must be in [0, 1]");
         }
         no_more(tk, "srm NAME FILE|VALUE [P_T]");
         MaterialDesc tmp;
@@ -252,7 +266,8 @@ private:
     }
 
     void rpv(Tokens& tk) {
-        const std::string_view name = need(tk, "material name (syntax: rpv NAME m_rho0 w m_k w m_theta w m_rhoc w)");
+        const std::string_view name =
+            need(tk, "material name (syntax: rpv NAME m_rho0 w m_k w m_theta w m_rhoc w)");
         Tabulated p[4];
         bool have[4] = {false, false, false, false};
         if (tk.rest.find('=') != std::string_view::npos) {
@@ -267,7 +282,9 @@ private:
                 int k = -1;
                 for (int i = 0; i < 4; ++i)
                     if (key == keys[i]) k = i;
-                if (k < 0) fail("unknown rpv parameter " + show(key) + " (rho0, k, theta, rhoc)" + did_you_mean(key, keys));
+                if (k < 0)
+                    fail("unknown rpv parameter " + show(key) + " (rho0, k, theta, rhoc)" +
+                         did_you_mean(key, keys));
                 if (have[k]) fail("rpv parameter '" + std::string(key) + "' given twice");
                 p[k] = value_or_file(t.substr(eq + 1));
                 have[k] = true;
@@ -288,7 +305,9 @@ private:
                 have[n] = true;
                 ++n;
             }
-            if (n < 3) fail("rpv takes four 'material weight' pairs (rho0, k, theta, rhoc); got " + std::to_string(n));
+            if (n < 3)
+                fail("rpv takes four 'material weight' pairs (rho0, k, theta, rhoc); got " +
+                     std::to_string(n));
         }
         if (!have[3]) p[3] = p[0];  // rho_c defaults to rho_0
         MaterialDesc* m = define(name, MaterialDesc::Kind::rpv);
@@ -334,7 +353,9 @@ private:
         bool in_attributes = false;
         LineScanner lines(text);
         std::string_view line;
-        auto bad = [&](const std::string& msg) { throw ParseError(path, int(lines.line_number()), msg); };
+        auto bad = [&](const std::string& msg) {
+            throw ParseError(path, int(lines.line_number()), msg);
+        };
         while (lines.next(line)) {
             Tokens t{strip_comment(line)};
             std::string_view a;
@@ -349,7 +370,8 @@ private:
                 in_attributes = true;
             } else if (in_attributes) {
                 std::int64_t v;
-                if (!parse_int(a, v) || v < 0 || v > 65535) bad("expected 'DN material' with an integer DN in [0, 65535], got " + show(a));
+                if (!parse_int(a, v) || v < 0 || v > 65535)
+                    bad("expected 'DN material' with an integer DN in [0, 65535], got " + show(a));
                 std::string_view mat;
                 if (!t.next(mat)) bad("missing material name after DN " + std::to_string(v));
                 if (!t.empty()) bad("expected 'DN material'");
@@ -369,13 +391,17 @@ private:
         std::string image = resolve_file(image_name, bases, &tried);
         if (image.empty()) {
             const std::size_t dot = image_name.rfind('.');
-            const bool frame = dot != std::string::npos && dot + 1 < image_name.size() &&
-                               std::all_of(image_name.begin() + std::ptrdiff_t(dot) + 1, image_name.end(),
-                                           [](char c) { return c >= '0' && c <= '9'; });
+            const bool frame =
+                dot != std::string::npos && dot + 1 < image_name.size() &&
+                std::all_of(image_name.begin() + std::ptrdiff_t(dot) + 1, image_name.end(),
+                            [](char c) { return c >= '0' && c <= '9'; });
             if (frame) image = resolve_file(image_name.substr(0, dot), bases);
             if (image.empty())
-                throw IoError(path, 0, "material map image " + show(image_name) + " not found (looked for " + tried + ")");
-            warn("material map image '" + image_name + "': using '" + image + "' (frame suffix stripped)");
+                throw IoError(path, 0,
+                              "material map image " + show(image_name) + " not found (looked for " +
+                                  tried + ")");
+            warn("material map image '" + image_name + "': using '" + image +
+                 "' (frame suffix stripped)");
         }
         MaterialDesc* m = define(name, MaterialDesc::Kind::matmap);
         if (!m) return;
@@ -389,7 +415,8 @@ private:
         std::string mode = "uv";
         std::string_view t;
         if (tk.next(t)) {
-            if (t != "u" && t != "v" && t != "uv") fail("bump mode must be u, v or uv, got " + show(t));
+            if (t != "u" && t != "v" && t != "uv")
+                fail("bump mode must be u, v or uv, got " + show(t));
             mode = std::string(t);
         }
         no_more(tk, "bump NAME IMAGE [u|v|uv]");
@@ -413,7 +440,8 @@ private:
         }
     }
     void kd(Tokens& tk) {
-        if (!mtl_mode_) fail("unknown material-library keyword 'Kd'" + did_you_mean("Kd", kMatlibKeywords));
+        if (!mtl_mode_)
+            fail("unknown material-library keyword 'Kd'" + did_you_mean("Kd", kMatlibKeywords));
         double rgb[3];
         for (double& c : rgb) c = need_number(tk, "Kd component");
         no_more(tk, "Kd r g b");
@@ -425,7 +453,9 @@ private:
     }
     bool seen_newmtl() const { return current_mtl_ != kNone || mtl_named_; }
     void mtl_ignored(std::string_view kw) {
-        if (!warned_mtl_) warn("Wavefront MTL statements other than newmtl/Kd are ignored (first: '" + std::string(kw) + "')");
+        if (!warned_mtl_)
+            warn("Wavefront MTL statements other than newmtl/Kd are ignored (first: '" +
+                 std::string(kw) + "')");
         warned_mtl_ = true;
     }
 
@@ -457,8 +487,8 @@ void load_matlib_text(SceneDescription& d, std::string_view text, const std::str
     MatlibParser(d, display, base_dir, matlib_dir).parse(text);
 }
 
-void load_matlib_file(SceneDescription& d, const std::string& resolved, const std::string& matlib_dir,
-                      const std::string& err_file, int err_line) {
+void load_matlib_file(SceneDescription& d, const std::string& resolved,
+                      const std::string& matlib_dir, const std::string& err_file, int err_line) {
     if (std::find(d.files.begin(), d.files.end(), resolved) != d.files.end()) {
         ensure_builtins(d);
         return;  // already loaded
@@ -469,7 +499,8 @@ void load_matlib_file(SceneDescription& d, const std::string& resolved, const st
 
 }  // namespace detail
 
-void read_material_library(const std::string& path, SceneDescription& into, const std::string& matlib_env) {
+void read_material_library(const std::string& path, SceneDescription& into,
+                           const std::string& matlib_env) {
     const std::string dir = detail::matlib_folder(matlib_env);
     std::string tried;
     std::vector<std::string> bases{std::string()};
@@ -481,7 +512,8 @@ void read_material_library(const std::string& path, SceneDescription& into, cons
 
 void parse_material_library_text(std::string_view text, const std::string& display_name,
                                  SceneDescription& into, const std::string& matlib_env) {
-    detail::load_matlib_text(into, text, display_name, std::string(), detail::matlib_folder(matlib_env));
+    detail::load_matlib_text(into, text, display_name, std::string(),
+                             detail::matlib_folder(matlib_env));
 }
 
 std::uint32_t find_material(const SceneDescription& scene, std::string_view name) {

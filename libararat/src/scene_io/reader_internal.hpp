@@ -20,8 +20,10 @@ inline std::string matlib_folder(const std::string& given) {
 
 /// Appends a warning unless kMaxWarnings are already kept (then one final notice).
 inline void add_warning(SceneDescription& d, std::string msg) {
-    if (d.warnings.size() < kMaxWarnings) d.warnings.push_back(std::move(msg));
-    else if (d.warnings.size() == kMaxWarnings) d.warnings.push_back("further warnings suppressed");
+    if (d.warnings.size() < kMaxWarnings)
+        d.warnings.push_back(std::move(msg));
+    else if (d.warnings.size() == kMaxWarnings)
+        d.warnings.push_back("further warnings suppressed");
 }
 
 /// Index of `path` in d.files, appending it.

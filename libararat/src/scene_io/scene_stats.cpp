@@ -46,11 +46,13 @@ double carlson_rd(double x, double y, double z) {
         const double a = 0.2 * (x + y + 3.0 * z);
         const double dx = (a - x) / a, dy = (a - y) / a, dz = (a - z) / a;
         if (std::max({std::abs(dx), std::abs(dy), std::abs(dz)}) < 1e-4) {
-            const double ea = dx * dy, eb = dz * dz, ec = ea - eb, ed = ea - 6.0 * eb, ee = ed + ec + ec;
+            const double ea = dx * dy, eb = dz * dz, ec = ea - eb, ed = ea - 6.0 * eb,
+                         ee = ed + ec + ec;
             const double c1 = 3.0 / 14.0, c2 = 1.0 / 6.0, c3 = 9.0 / 22.0, c4 = 3.0 / 26.0;
             const double c5 = 0.25 * c3, c6 = 1.5 * c4;
-            return 3.0 * sum + fac * (1.0 + ed * (-c1 + c5 * ed - c6 * dz * ee) +
-                                      dz * (c2 * ee + dz * (-c3 * ec + dz * c4 * ea))) /
+            return 3.0 * sum + fac *
+                                   (1.0 + ed * (-c1 + c5 * ed - c6 * dz * ee) +
+                                    dz * (c2 * ee + dz * (-c3 * ec + dz * c4 * ea))) /
                                    (a * std::sqrt(a));
         }
     }
@@ -63,7 +65,8 @@ double carlson_rg(double x, double y, double z) {
     double v[3] = {x, y, z};
     std::sort(v, v + 3);
     const double a = v[0], b = v[2], m = v[1];
-    return 0.5 * (m * carlson_rf(a, b, m) - (a - m) * (b - m) * carlson_rd(a, b, m) / 3.0 + std::sqrt(a * b / m));
+    return 0.5 * (m * carlson_rf(a, b, m) - (a - m) * (b - m) * carlson_rd(a, b, m) / 3.0 +
+                  std::sqrt(a * b / m));
 }
 
 /// Eigenvalues of a symmetric 3x3 matrix (cyclic Jacobi).
@@ -78,7 +81,8 @@ std::array<double, 3> sym_eigenvalues(std::array<double, 9> a) {
                 if (apq == 0) continue;
                 const double app = a[3 * p + p], aqq = a[3 * q + q];
                 const double theta = (aqq - app) / (2 * apq);
-                const double t = (theta >= 0 ? 1.0 : -1.0) / (std::abs(theta) + std::sqrt(theta * theta + 1));
+                const double t =
+                    (theta >= 0 ? 1.0 : -1.0) / (std::abs(theta) + std::sqrt(theta * theta + 1));
                 const double c = 1 / std::sqrt(t * t + 1), s = t * c;
                 for (int k = 0; k < 3; ++k) {  // A <- J^T A J
                     const double akp = a[3 * k + p], akq = a[3 * k + q];
@@ -131,7 +135,8 @@ LinearInfo linear_info(const Transform& t) {
     LinearInfo li;
     li.scale2 = s;
     li.similarity = std::abs(s0 - s) <= tol && std::abs(s1 - s) <= tol && std::abs(s2 - s) <= tol &&
-                    std::abs(dot(c0, c1)) <= tol && std::abs(dot(c0, c2)) <= tol && std::abs(dot(c1, c2)) <= tol;
+                    std::abs(dot(c0, c1)) <= tol && std::abs(dot(c0, c2)) <= tol &&
+                    std::abs(dot(c1, c2)) <= tol;
     return li;
 }
 
@@ -144,7 +149,9 @@ Vec3d half_widths(std::initializer_list<Vec3d> axes) {
 }
 
 std::uint64_t sat_add(std::uint64_t a, std::uint64_t b) {
-    return a > std::numeric_limits<std::uint64_t>::max() - b ? std::numeric_limits<std::uint64_t>::max() : a + b;
+    return a > std::numeric_limits<std::uint64_t>::max() - b
+               ? std::numeric_limits<std::uint64_t>::max()
+               : a + b;
 }
 
 enum PrimType { kTri, kDisc, kSph, kCyl, kEll, kSpheroid, kPlane, kDem, kTypes };
@@ -156,7 +163,8 @@ struct Index {
 };
 
 template <class Vec>
-void build_csr(std::size_t groups, const Vec& prims, std::vector<std::uint32_t>& off, std::vector<std::uint32_t>& items) {
+void build_csr(std::size_t groups, const Vec& prims, std::vector<std::uint32_t>& off,
+               std::vector<std::uint32_t>& items) {
     off.assign(groups + 1, 0);
     for (const auto& p : prims) ++off[p.tag.group + 1];
     for (std::size_t g = 0; g < groups; ++g) off[g + 1] += off[g];
@@ -182,7 +190,8 @@ public:
         for (std::size_t g = 0; g < G; ++g) ix_.clone_offset[g + 1] += ix_.clone_offset[g];
         ix_.clone_items.resize(d.clones.size());
         std::vector<std::uint32_t> fill(ix_.clone_offset.begin(), ix_.clone_offset.end() - 1);
-        for (std::uint32_t i = 0; i < d.clones.size(); ++i) ix_.clone_items[fill[d.clones[i].group]++] = i;
+        for (std::uint32_t i = 0; i < d.clones.size(); ++i)
+            ix_.clone_items[fill[d.clones[i].group]++] = i;
         mat_area_.assign(d.materials.size(), 0.0);
         mat_count_.assign(d.materials.size(), 0);
     }
@@ -203,10 +212,13 @@ public:
             s.instanced_clones = clone_content_[0];
         }
         // traversal work: primitives, clone instances and group instances visited
-        const std::uint64_t work = sat_add(sat_add(s.rendered.total(), s.instanced_clones), group_visits_[0]);
+        const std::uint64_t work =
+            sat_add(sat_add(s.rendered.total(), s.instanced_clones), group_visits_[0]);
         if (root_rendered) {
-            if (work <= budget) exact(s);
-            else memoized(s);
+            if (work <= budget)
+                exact(s);
+            else
+                memoized(s);
         }
         for (std::size_t k = 0; k < d_.materials.size(); ++k) {
             if (mat_count_[k] == 0) continue;
@@ -219,8 +231,12 @@ public:
             s.total_area += m.area;
             s.materials.push_back(std::move(m));
         }
-        if (s.rendered.dems) s.notes.push_back("DEM areas are not included (the raster is not read here); bounds use their origin and extent");
-        if (s.rendered.planes) s.notes.push_back("planes are infinite: not included in bounds or areas");
+        if (s.rendered.dems)
+            s.notes.push_back(
+                "DEM areas are not included (the raster is not read here); bounds use their origin "
+                "and extent");
+        if (s.rendered.planes)
+            s.notes.push_back("planes are infinite: not included in bounds or areas");
         s.memory_bytes = description_memory_bytes(d_);
         return s;
     }
@@ -255,7 +271,9 @@ private:
                 const std::uint32_t nc = std::uint32_t(ch.size());
                 const std::uint32_t ncl = ix_.clone_offset[g + 1] - ix_.clone_offset[g];
                 if (e < nc + ncl) {
-                    const std::uint32_t next = e < nc ? ch[e] : d_.clones[ix_.clone_items[ix_.clone_offset[g] + e - nc]].target;
+                    const std::uint32_t next =
+                        e < nc ? ch[e]
+                               : d_.clones[ix_.clone_items[ix_.clone_offset[g] + e - nc]].target;
                     ++e;
                     if (next < G && !state[next]) {
                         state[next] = 1;
@@ -314,7 +332,9 @@ private:
             group_visits_[g] = visits;
         }
     }
-    std::uint64_t own(int type, std::uint32_t g) const { return ix_.offset[type][g + 1] - ix_.offset[type][g]; }
+    std::uint64_t own(int type, std::uint32_t g) const {
+        return ix_.offset[type][g + 1] - ix_.offset[type][g];
+    }
 
     // ---- per-primitive bounds and areas under T (exact) ----
     void primitives(std::uint32_t g, const Transform& T, Bbox3<double>& box) {
@@ -327,11 +347,16 @@ private:
                 mat_count_[t.material] += 1;
             }
         };
-        auto ext = [&](Vec3d c, Vec3d h) { box.extend(c - h); box.extend(c + h); };
+        auto ext = [&](Vec3d c, Vec3d h) {
+            box.extend(c - h);
+            box.extend(c + h);
+        };
         for (std::uint32_t k = ix_.offset[kTri][g]; k < ix_.offset[kTri][g + 1]; ++k) {
             const TriangleDesc& t = d_.triangles[ix_.items[kTri][k]];
             const Vec3d a = P(t.v[0]), b = P(t.v[1]), c = P(t.v[2]);
-            box.extend(a); box.extend(b); box.extend(c);
+            box.extend(a);
+            box.extend(b);
+            box.extend(c);
             credit(t.tag, 0.5 * length(cross(b - a, c - a)));
         }
         for (std::uint32_t k = ix_.offset[kDisc][g]; k < ix_.offset[kDisc][g + 1]; ++k) {
@@ -344,7 +369,8 @@ private:
         }
         for (std::uint32_t k = ix_.offset[kSph][g]; k < ix_.offset[kSph][g + 1]; ++k) {
             const SphereDesc& q = d_.spheres[ix_.items[kSph][k]];
-            const Vec3d a0 = V({q.radius, 0, 0}), a1 = V({0, q.radius, 0}), a2 = V({0, 0, q.radius});
+            const Vec3d a0 = V({q.radius, 0, 0}), a1 = V({0, q.radius, 0}),
+                        a2 = V({0, 0, q.radius});
             ext(P(q.centre), half_widths({a0, a1, a2}));
             credit(q.tag, li.similarity ? 4 * kPi * q.radius * q.radius * li.scale2
                                         : image_ellipsoid_area(from_columns(a0, a1, a2)));
@@ -375,7 +401,8 @@ private:
         }
         for (std::uint32_t k = ix_.offset[kEll][g]; k < ix_.offset[kEll][g + 1]; ++k) {
             const EllipsoidDesc& q = d_.ellipsoids[ix_.items[kEll][k]];
-            const Vec3d a0 = V({q.semi_axes.x, 0, 0}), a1 = V({0, q.semi_axes.y, 0}), a2 = V({0, 0, q.semi_axes.z});
+            const Vec3d a0 = V({q.semi_axes.x, 0, 0}), a1 = V({0, q.semi_axes.y, 0}),
+                        a2 = V({0, 0, q.semi_axes.z});
             ext(P(q.base) + V({0, 0, q.semi_axes.z}), half_widths({a0, a1, a2}));
             credit(q.tag, image_ellipsoid_area(from_columns(a0, a1, a2)));
         }
@@ -419,10 +446,15 @@ private:
 
     /// Per-group results reused: each group's own primitives once in its parent's frame.
     void memoized(SceneStats& s) {
-        s.notes.push_back("large instanced scene: bounds are conservative and areas under non-similarity "
-                          "clone transforms are scaled by |det|^(2/3)");
+        s.notes.push_back(
+            "large instanced scene: bounds are conservative and areas under non-similarity "
+            "clone transforms are scaled by |det|^(2/3)");
         const std::size_t G = d_.groups.size(), M = d_.materials.size();
-        struct Memo { Bbox3<double> box; std::vector<std::pair<std::uint32_t, double>> area; std::vector<std::pair<std::uint32_t, std::uint64_t>> count; };
+        struct Memo {
+            Bbox3<double> box;
+            std::vector<std::pair<std::uint32_t, double>> area;
+            std::vector<std::pair<std::uint32_t, std::uint64_t>> count;
+        };
         std::vector<Memo> memo(G);
         for (std::uint32_t g : order_) {
             std::fill(mat_area_.begin(), mat_area_.end(), 0.0);
@@ -433,7 +465,8 @@ private:
             auto merge = [&](const Memo& o, const Transform& X, std::uint64_t) {
                 box.extend(X.apply_box(o.box));
                 const LinearInfo li = linear_info(X);
-                const double f = li.similarity ? li.scale2 : std::pow(std::abs(X.determinant()), 2.0 / 3.0);
+                const double f =
+                    li.similarity ? li.scale2 : std::pow(std::abs(X.determinant()), 2.0 / 3.0);
                 for (const auto& [m, a] : o.area) mat_area_[m] += a * f;
                 for (const auto& [m, n] : o.count) mat_count_[m] = sat_add(mat_count_[m], n);
             };
@@ -469,7 +502,9 @@ private:
 };
 
 template <class V>
-std::size_t vec_bytes(const V& v) { return v.capacity() * sizeof(typename V::value_type); }
+std::size_t vec_bytes(const V& v) {
+    return v.capacity() * sizeof(typename V::value_type);
+}
 std::size_t table_bytes(const Tabulated& t) { return vec_bytes(t.x) + vec_bytes(t.y); }
 std::size_t str_bytes(const std::string& s) { return s.capacity() > 15 ? s.capacity() + 1 : 0; }
 
@@ -482,13 +517,20 @@ double ellipsoid_area(double a, double b, double c) {
 
 const char* material_kind_name(MaterialDesc::Kind k) {
     switch (k) {
-        case MaterialDesc::Kind::srm: return "srm";
-        case MaterialDesc::Kind::transparent: return "transparent";
-        case MaterialDesc::Kind::mix: return "mix";
-        case MaterialDesc::Kind::rpv: return "rpv";
-        case MaterialDesc::Kind::vpd: return "vpd";
-        case MaterialDesc::Kind::matmap: return "matmap";
-        case MaterialDesc::Kind::bump: return "bump";
+        case MaterialDesc::Kind::srm:
+            return "srm";
+        case MaterialDesc::Kind::transparent:
+            return "transparent";
+        case MaterialDesc::Kind::mix:
+            return "mix";
+        case MaterialDesc::Kind::rpv:
+            return "rpv";
+        case MaterialDesc::Kind::vpd:
+            return "vpd";
+        case MaterialDesc::Kind::matmap:
+            return "matmap";
+        case MaterialDesc::Kind::bump:
+            return "bump";
     }
     return "?";
 }
@@ -501,14 +543,16 @@ std::size_t description_memory_bytes(const SceneDescription& d) {
     for (const auto& g : d.groups) n += str_bytes(g.name) + vec_bytes(g.children);
     for (const auto& m : d.materials) {
         n += str_bytes(m.name) + table_bytes(m.reflectance) + table_bytes(m.transmittance) +
-             vec_bytes(m.components) + vec_bytes(m.weights) + table_bytes(m.rpv_rho0) + table_bytes(m.rpv_k) +
-             table_bytes(m.rpv_theta) + table_bytes(m.rpv_rhoc) + vec_bytes(m.params) + str_bytes(m.image) +
-             vec_bytes(m.dn_materials) + str_bytes(m.bump_mode);
+             vec_bytes(m.components) + vec_bytes(m.weights) + table_bytes(m.rpv_rho0) +
+             table_bytes(m.rpv_k) + table_bytes(m.rpv_theta) + table_bytes(m.rpv_rhoc) +
+             vec_bytes(m.params) + str_bytes(m.image) + vec_bytes(m.dn_materials) +
+             str_bytes(m.bump_mode);
         for (const auto& [k, v] : m.params) n += str_bytes(k) + str_bytes(v);
         for (const auto& e : m.dn_materials) n += str_bytes(e.second);
     }
-    n += vec_bytes(d.triangles) + vec_bytes(d.discs) + vec_bytes(d.spheres) + vec_bytes(d.cylinders) +
-         vec_bytes(d.ellipsoids) + vec_bytes(d.spheroids) + vec_bytes(d.planes) + vec_bytes(d.dems);
+    n += vec_bytes(d.triangles) + vec_bytes(d.discs) + vec_bytes(d.spheres) +
+         vec_bytes(d.cylinders) + vec_bytes(d.ellipsoids) + vec_bytes(d.spheroids) +
+         vec_bytes(d.planes) + vec_bytes(d.dems);
     for (const auto& m : d.dems) n += str_bytes(m.filename);
     n += vec_bytes(d.vertex_normals) + vec_bytes(d.vertex_uv) + vec_bytes(d.warnings);
     for (const auto& w : d.warnings) n += str_bytes(w);

@@ -2,8 +2,8 @@
 // Internal to ararat::scene_io: a line/token scanner over string_view, strict number parsing
 // (std::from_chars: whole token, finite), file reading and path resolution, "did you mean".
 #include <algorithm>
-#include <charconv>
 #include <cctype>
+#include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -19,7 +19,9 @@
 
 namespace ararat::io::detail {
 
-inline bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; }
+inline bool is_blank(char c) {
+    return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v';
+}
 
 /// Splits text into lines ('\n'; a trailing '\r' is dropped); counts 1-based line numbers.
 /// A UTF-8 byte-order mark at the start (Windows exports) is skipped.
@@ -54,7 +56,10 @@ struct Tokens {
         std::size_t i = 0;
         const std::size_t n = rest.size();
         while (i < n && is_blank(rest[i])) ++i;
-        if (i == n) { rest = {}; return false; }
+        if (i == n) {
+            rest = {};
+            return false;
+        }
         std::size_t j = i;
         while (j < n && !is_blank(rest[j])) ++j;
         tok = rest.substr(i, j - i);
@@ -200,7 +205,8 @@ inline std::string read_whole_file(const std::string& path, const std::string& e
     const std::string canon = fs::weakly_canonical(path, ec).string();
     for (const char* special : {"/proc/", "/sys/", "/dev/"})
         if (canon.rfind(special, 0) == 0)
-            throw IoError(err_file, err_line, "refusing to read '" + path + "': not a scene or data file");
+            throw IoError(err_file, err_line,
+                          "refusing to read '" + path + "': not a scene or data file");
     std::ifstream in(path, std::ios::binary);
     if (!in) throw IoError(err_file, err_line, "cannot open '" + path + "'");
     std::string s;

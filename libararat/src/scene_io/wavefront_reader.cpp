@@ -20,24 +20,58 @@ namespace ararat::io {
 namespace detail {
 namespace {
 
-constexpr const char* kKeywords[] = {
-    "mtllib", "usemtl", "v", "f", "fo", "!{", "!}", "g", "#define", "clone", "sph", "cyl", "ccyl",
-    "disc", "disk", "ell", "spheroid", "plane", "dem", "!n", "!local", "#include",
-    "transformation_matrix", "vn", "vt", "vp", "o", "s", "l", "p"};
+constexpr const char* kKeywords[] = {"mtllib",
+                                     "usemtl",
+                                     "v",
+                                     "f",
+                                     "fo",
+                                     "!{",
+                                     "!}",
+                                     "g",
+                                     "#define",
+                                     "clone",
+                                     "sph",
+                                     "cyl",
+                                     "ccyl",
+                                     "disc",
+                                     "disk",
+                                     "ell",
+                                     "spheroid",
+                                     "plane",
+                                     "dem",
+                                     "!n",
+                                     "!local",
+                                     "#include",
+                                     "transformation_matrix",
+                                     "vn",
+                                     "vt",
+                                     "vp",
+                                     "o",
+                                     "s",
+                                     "l",
+                                     "p"};
 constexpr const char* kCloneOps[] = {"Rx", "Ry", "Rz", "Transform"};
-constexpr const char* kTransformOps[] = {
-    "scale", "translate", "rotate_about_x_axis", "rotate_about_y_axis", "rotate_about_z_axis",
-    "scale_differential", "transformation_matrix", "scale_fix_point", "scale_differential_fix_point",
-    "rotate_about_x_axis_fix_point", "rotate_about_y_axis_fix_point", "rotate_about_z_axis_fix_point",
-    "rotate_about_arbitrary_axis"};
+constexpr const char* kTransformOps[] = {"scale",
+                                         "translate",
+                                         "rotate_about_x_axis",
+                                         "rotate_about_y_axis",
+                                         "rotate_about_z_axis",
+                                         "scale_differential",
+                                         "transformation_matrix",
+                                         "scale_fix_point",
+                                         "scale_differential_fix_point",
+                                         "rotate_about_x_axis_fix_point",
+                                         "rotate_about_y_axis_fix_point",
+                                         "rotate_about_z_axis_fix_point",
+                                         "rotate_about_arbitrary_axis"};
 constexpr const char* kDemOptions[] = {"-filename", "-extent", "-origin", "-v"};
 constexpr std::size_t kMaxIncludeDepth = 64;
 
 /// One file being read (the top object file or an #include).
 struct FileCtx {
-    std::uint32_t file = 0;   ///< index into SceneDescription::files
-    std::string display;      ///< name in messages
-    std::string dir;          ///< folder for relative paths ("" = current directory)
+    std::uint32_t file = 0;  ///< index into SceneDescription::files
+    std::string display;     ///< name in messages
+    std::string dir;         ///< folder for relative paths ("" = current directory)
     std::uint32_t line = 0;
     std::size_t box_base = 0;  ///< open boxes when this file started (its own must balance)
     // plain-OBJ statements ignored in this file (one warning each)
@@ -54,9 +88,10 @@ Transform rotation_about(Vec3d axis, double deg) {
     // Rodrigues' formula for a right-handed rotation about the unit axis.
     const Vec3d a = normalize(axis);
     const double c = std::cos(radians(deg)), s = std::sin(radians(deg)), k = 1 - c;
-    return Transform::from_matrix({c + a.x * a.x * k, a.x * a.y * k - a.z * s, a.x * a.z * k + a.y * s,
-                                   a.y * a.x * k + a.z * s, c + a.y * a.y * k, a.y * a.z * k - a.x * s,
-                                   a.z * a.x * k - a.y * s, a.z * a.y * k + a.x * s, c + a.z * a.z * k});
+    return Transform::from_matrix(
+        {c + a.x * a.x * k, a.x * a.y * k - a.z * s, a.x * a.z * k + a.y * s,
+         a.y * a.x * k + a.z * s, c + a.y * a.y * k, a.y * a.z * k - a.x * s,
+         a.z * a.x * k - a.y * s, a.z * a.y * k + a.x * s, c + a.z * a.z * k});
 }
 
 /// M about a fixed point p: translate(p) * M * translate(-p).
@@ -66,8 +101,7 @@ Transform about_point(const Transform& m, Vec3d p) {
 
 class SceneParser {
 public:
-    SceneParser(const ReadOptions& opt)
-        : opt_(opt), matlib_dir_(matlib_folder(opt.matlib_env)) {
+    SceneParser(const ReadOptions& opt) : opt_(opt), matlib_dir_(matlib_folder(opt.matlib_env)) {
         ensure_builtins(d_);
         open_.push_back(1);  // the root group is always open
     }
@@ -79,7 +113,8 @@ public:
             std::vector<std::string> bases{std::string()};
             if (!matlib_dir_.empty()) bases.push_back(matlib_dir_);
             const std::string r = resolve_file(lib, bases, &tried);
-            if (r.empty()) throw IoError(lib, 0, "material library not found (looked for " + tried + ")");
+            if (r.empty())
+                throw IoError(lib, 0, "material library not found (looked for " + tried + ")");
             load_matlib_file(d_, r, matlib_dir_, {}, 0);
         }
     }
@@ -121,8 +156,14 @@ public:
     }
 
 private:
-    static Vec3d nan3() { const double n = std::numeric_limits<double>::quiet_NaN(); return {n, n, n}; }
-    static Vec2d nan2() { const double n = std::numeric_limits<double>::quiet_NaN(); return {n, n}; }
+    static Vec3d nan3() {
+        const double n = std::numeric_limits<double>::quiet_NaN();
+        return {n, n, n};
+    }
+    static Vec2d nan2() {
+        const double n = std::numeric_limits<double>::quiet_NaN();
+        return {n, n};
+    }
 
     [[noreturn]] void fail(const FileCtx& c, const std::string& msg) const {
         throw ParseError(c.display, int(c.line), msg);
@@ -156,18 +197,22 @@ private:
     /// 1-based absolute or negative relative vertex index -> 0-based, checked.
     std::uint32_t resolve_index(const FileCtx& c, std::string_view t, const char* what) {
         std::int64_t k;
-        if (!parse_int(t, k)) fail(c, std::string(what) + " is not an integer vertex index: " + show(t));
+        if (!parse_int(t, k))
+            fail(c, std::string(what) + " is not an integer vertex index: " + show(t));
         const std::int64_t n = std::int64_t(d_.vertices.size());
-        if (k == 0) fail(c, std::string(what) + ": vertex index 0 is invalid (1-based; negative = relative)");
+        if (k == 0)
+            fail(c,
+                 std::string(what) + ": vertex index 0 is invalid (1-based; negative = relative)");
         if (k > 0) {
             if (k > n)
-                fail(c, std::string(what) + ": vertex index " + std::to_string(k) + " out of range (" +
-                            std::to_string(n) + " vertices so far)");
+                fail(c, std::string(what) + ": vertex index " + std::to_string(k) +
+                            " out of range (" + std::to_string(n) + " vertices so far)");
             return std::uint32_t(k - 1);
         }
         if (-k > n)
             fail(c, std::string(what) + ": relative vertex index " + std::to_string(k) +
-                        " reaches before the first vertex (" + std::to_string(n) + " vertices so far)");
+                        " reaches before the first vertex (" + std::to_string(n) +
+                        " vertices so far)");
         return std::uint32_t(n + k);
     }
     std::uint32_t index(const FileCtx& c, Tokens& tk, const char* what, const char* syntax) {
@@ -177,7 +222,9 @@ private:
     PrimTag tag(const FileCtx& c) {
         if (material_ == kNone) {
             if (!warned_default_material_)
-                warn(c, "no 'usemtl' in effect (none yet, or none at this box level): the primitive gets the built-in WHITE (reflectance 1)");
+                warn(c,
+                     "no 'usemtl' in effect (none yet, or none at this box level): the primitive "
+                     "gets the built-in WHITE (reflectance 1)");
             warned_default_material_ = true;
             return {0, group_};
         }
@@ -200,7 +247,8 @@ private:
                 // `#define` and `#include` are statements; any other '#' starts a comment.
                 auto directive = [&](std::string_view kw) {
                     return body.size() >= kw.size() && body.substr(0, kw.size()) == kw &&
-                           (body.size() == kw.size() || is_blank(body[kw.size()]) || body[kw.size()] == '#');
+                           (body.size() == kw.size() || is_blank(body[kw.size()]) ||
+                            body[kw.size()] == '#');
                 };
                 if (directive("#define")) {
                     Tokens tk{strip_comment(body.substr(7))};
@@ -233,7 +281,8 @@ private:
             const std::uint32_t ce = index(c, tk, "centre", syn), n = index(c, tk, "normal", syn);
             const double r = radius(c, tk, syn);
             end(c, tk, syn);
-            if (length_squared(d_.vertices[n]) == 0) fail(c, "disc normal vertex is the zero vector");
+            if (length_squared(d_.vertices[n]) == 0)
+                fail(c, "disc normal vertex is the zero vector");
             d_.discs.push_back({ce, n, r, tag(c)});
             return;
         }
@@ -276,7 +325,8 @@ private:
             const std::uint32_t b = index(c, tk, "base", syn), t = index(c, tk, "top", syn);
             const double r = radius(c, tk, syn);
             end(c, tk, syn);
-            if (d_.vertices[b] == d_.vertices[t]) fail(c, "cylinder base and top are the same point");
+            if (d_.vertices[b] == d_.vertices[t])
+                fail(c, "cylinder base and top are the same point");
             d_.cylinders.push_back({b, t, r, kw == "ccyl", tag(c)});
             return;
         }
@@ -297,7 +347,8 @@ private:
             const std::uint32_t b = index(c, tk, "base", syn), t = index(c, tk, "tip", syn);
             const double r = radius(c, tk, syn);
             end(c, tk, syn);
-            if (d_.vertices[b] == d_.vertices[t]) fail(c, "spheroid base and tip are the same point");
+            if (d_.vertices[b] == d_.vertices[t])
+                fail(c, "spheroid base and tip are the same point");
             d_.spheroids.push_back({b, t, r, tag(c)});
             return;
         }
@@ -305,7 +356,8 @@ private:
             const char* syn = "plane n p";
             const std::uint32_t n = index(c, tk, "normal", syn), p = index(c, tk, "point", syn);
             end(c, tk, syn);
-            if (length_squared(d_.vertices[n]) == 0) fail(c, "plane normal vertex is the zero vector");
+            if (length_squared(d_.vertices[n]) == 0)
+                fail(c, "plane normal vertex is the zero vector");
             d_.planes.push_back({n, p, tag(c)});
             return;
         }
@@ -316,7 +368,8 @@ private:
             for (int i = 0; i < 3; ++i) n[std::size_t(i)] = number(c, tk, "normal component", syn);
             end(c, tk, syn);
             if (length_squared(n) == 0) fail(c, "vertex normal is the zero vector");
-            if (d_.vertex_normals.size() < d_.vertices.size()) d_.vertex_normals.resize(d_.vertices.size(), nan3());
+            if (d_.vertex_normals.size() < d_.vertices.size())
+                d_.vertex_normals.resize(d_.vertices.size(), nan3());
             d_.vertex_normals[v] = normalize(n);
             return;
         }
@@ -325,7 +378,8 @@ private:
             const std::uint32_t v = index(c, tk, "vertex", syn);
             const double u = number(c, tk, "u", syn), w = number(c, tk, "v", syn);
             end(c, tk, syn);
-            if (d_.vertex_uv.size() < d_.vertices.size()) d_.vertex_uv.resize(d_.vertices.size(), nan2());
+            if (d_.vertex_uv.size() < d_.vertices.size())
+                d_.vertex_uv.resize(d_.vertices.size(), nan2());
             d_.vertex_uv[v] = {u, w};
             return;
         }
@@ -341,8 +395,10 @@ private:
         if (kw == "l") return ignored(c, c.warned_l, "l (lines have no area)");
         if (kw == "p") return ignored(c, c.warned_p, "p (points have no area)");
         if (kw == "vsph" || kw == "vcyl" || kw == "vell" || kw == "vspheroid")
-            fail(c, "'" + std::string(kw) + "' (volumetric foliage) is not supported; refusing to drop it silently");
-        if (kw == "blp") fail(c, "'blp' (bilinear patch) is not supported; refusing to drop it silently");
+            fail(c, "'" + std::string(kw) +
+                        "' (volumetric foliage) is not supported; refusing to drop it silently");
+        if (kw == "blp")
+            fail(c, "'blp' (bilinear patch) is not supported; refusing to drop it silently");
         fail(c, "unknown keyword " + show(kw) + did_you_mean(kw, kKeywords));
     }
 
@@ -363,11 +419,13 @@ private:
             std::size_t extra = 0;
             while (tk.next(t)) {
                 double dummy;
-                if (!parse_double(t, dummy)) fail(c, "unexpected " + show(t) + " (syntax: v x y z)");
+                if (!parse_double(t, dummy))
+                    fail(c, "unexpected " + show(t) + " (syntax: v x y z)");
                 ++extra;
             }
             if (extra != 1 && extra != 3 && extra != 4)
-                fail(c, "v takes 3 coordinates (plain OBJ: 4 with w, or 6/7 with colour), got " + std::to_string(3 + extra));
+                fail(c, "v takes 3 coordinates (plain OBJ: 4 with w, or 6/7 with colour), got " +
+                            std::to_string(3 + extra));
             if (!c.warned_vextra) warn(c, "values after 'v x y z' ignored (w or vertex colour)");
             c.warned_vextra = true;
         }
@@ -385,16 +443,20 @@ private:
             if (s1 != std::string_view::npos) {
                 std::string_view rest = t.substr(s1 + 1);
                 const std::size_t s2 = rest.find('/');
-                std::string_view tex = rest.substr(0, s2), nrm = s2 == std::string_view::npos ? std::string_view() : rest.substr(s2 + 1);
+                std::string_view tex = rest.substr(0, s2), nrm = s2 == std::string_view::npos
+                                                                     ? std::string_view()
+                                                                     : rest.substr(s2 + 1);
                 std::int64_t dummy;
-                if ((s2 == std::string_view::npos && tex.empty()) || (!tex.empty() && !parse_int(tex, dummy)) ||
+                if ((s2 == std::string_view::npos && tex.empty()) ||
+                    (!tex.empty() && !parse_int(tex, dummy)) ||
                     (s2 != std::string_view::npos && !parse_int(nrm, dummy)))
                     fail(c, "bad face vertex " + show(t) + " (forms: i, i/t, i/t/n, i//n)");
                 t = t.substr(0, s1);
             }
             face_.push_back(resolve_index(c, t, "face"));
         }
-        if (face_.size() < 3) fail(c, "a face needs at least 3 vertices, got " + std::to_string(face_.size()));
+        if (face_.size() < 3)
+            fail(c, "a face needs at least 3 vertices, got " + std::to_string(face_.size()));
         const PrimTag pt = tag(c);
         std::size_t kept = 0;
         // fan triangulation: (0, i, i+1); every triangle kept unless degenerate
@@ -403,9 +465,10 @@ private:
             const Vec3d u = d_.vertices[b] - d_.vertices[a], w = d_.vertices[e] - d_.vertices[a];
             const double cr = length(cross(u, w));
             if (!(cr > 1e-12 * length(u) * length(w))) {
-                if (face_.size() == 3) fail(c, "zero-area triangle (collinear or repeated vertices)");
-                warn(c, "degenerate triangle " + std::to_string(i) + " of a " + std::to_string(face_.size()) +
-                            "-gon dropped");
+                if (face_.size() == 3)
+                    fail(c, "zero-area triangle (collinear or repeated vertices)");
+                warn(c, "degenerate triangle " + std::to_string(i) + " of a " +
+                            std::to_string(face_.size()) + "-gon dropped");
                 continue;
             }
             d_.triangles.push_back({{a, b, e}, pt});
@@ -438,7 +501,8 @@ private:
     void name_group(FileCtx& c, Tokens& tk) {
         std::string_view name;
         if (!tk.next(name)) return warn(c, "'g' without a name ignored");
-        if (!tk.empty()) warn(c, "'g' with several names: the group is named '" + std::string(name) + "'");
+        if (!tk.empty())
+            warn(c, "'g' with several names: the group is named '" + std::string(name) + "'");
         GroupDesc& g = d_.groups[group_];
         if (!g.name.empty() && g.name != name)
             warn(c, "group '" + g.name + "' renamed to '" + std::string(name) + "'");
@@ -446,11 +510,13 @@ private:
         const auto [it, fresh] = group_by_name_.emplace(g.name, group_);
         if (!fresh && it->second != group_)
             warn(c, "group name '" + g.name + "' already used by the group at " +
-                        d_.location(d_.groups[it->second].loc) + "; clones of '" + g.name + "' refer to that one");
+                        d_.location(d_.groups[it->second].loc) + "; clones of '" + g.name +
+                        "' refer to that one");
     }
 
     void define_group(FileCtx& c) {
-        if (group_ == 0) warn(c, "'#define' outside any '!{ !}' box: nothing at the top level is rendered");
+        if (group_ == 0)
+            warn(c, "'#define' outside any '!{ !}' box: nothing at the top level is rendered");
         d_.groups[group_].is_definition = true;
     }
 
@@ -469,9 +535,12 @@ private:
         for (std::size_t i = 0; i + 1 < args_.size(); ++i) {
             const std::string_view op = args_[i];
             auto num = [&](const char* what) {
-                if (i + 2 >= args_.size()) fail(c, std::string("missing ") + what + " after '" + std::string(op) + "' (the last word is the group name)");
+                if (i + 2 >= args_.size())
+                    fail(c, std::string("missing ") + what + " after '" + std::string(op) +
+                                "' (the last word is the group name)");
                 double v;
-                if (!parse_double(args_[++i], v)) fail(c, std::string(what) + " is not a finite number: " + show(args_[i]));
+                if (!parse_double(args_[++i], v))
+                    fail(c, std::string(what) + " is not a finite number: " + show(args_[i]));
                 return v;
             };
             double v;
@@ -484,30 +553,41 @@ private:
             } else if (parse_double(op, v)) {
                 m = Transform::rotate_axis(2, v) * m;  // legacy bare z-rotation
             } else {
-                fail(c, "unexpected " + show(op) + " in clone (syntax: " + syn + ")" + did_you_mean(op, kCloneOps));
+                fail(c, "unexpected " + show(op) + " in clone (syntax: " + syn + ")" +
+                            did_you_mean(op, kCloneOps));
             }
         }
         const double det = m.determinant();
-        if (!(std::abs(det) > 1e-300) || !std::isfinite(det)) fail(c, "clone Transform is singular");
+        if (!(std::abs(det) > 1e-300) || !std::isfinite(det))
+            fail(c, "clone Transform is singular");
         const auto it = group_by_name_.find(std::string(name));
         if (it == group_by_name_.end()) {
             std::vector<std::string> names;
             for (const auto& kv : group_by_name_) names.push_back(kv.first);
-            fail(c, "undefined group " + show(name) + " (a clone must follow the group's '!{ g NAME ... !}')" +
+            fail(c, "undefined group " + show(name) +
+                        " (a clone must follow the group's '!{ g NAME ... !}')" +
                         did_you_mean(name, names));
         }
         const std::uint32_t target = it->second;
         if (open_[target])
-            fail(c, "clone recursion: group '" + std::string(name) + "' contains this clone of itself (directly or through nested boxes)");
+            fail(c, "clone recursion: group '" + std::string(name) +
+                        "' contains this clone of itself (directly or through nested boxes)");
         d_.clones.push_back({target, group_, Transform::translate(t) * m, here(c)});
     }
 
     void transformation(FileCtx& c, Tokens& tk) {
-        const char* syn = "transformation_matrix scale s | translate tx ty tz | rotate_about_{x,y,z}_axis deg | "
-                          "scale_differential sx sy sz | m00 m10 m20 m01 m11 m21 m02 m12 m22 tx ty tz";
+        const char* syn =
+            "transformation_matrix scale s | translate tx ty tz | rotate_about_{x,y,z}_axis deg | "
+            "scale_differential sx sy sz | m00 m10 m20 m01 m11 m21 m02 m12 m22 tx ty tz";
         std::string_view op = need(c, tk, "operation", syn);
         auto num = [&](const char* what) { return number(c, tk, what, syn); };
-        auto vec = [&](const char* what) { Vec3d v; v.x = num(what); v.y = num(what); v.z = num(what); return v; };
+        auto vec = [&](const char* what) {
+            Vec3d v;
+            v.x = num(what);
+            v.y = num(what);
+            v.z = num(what);
+            return v;
+        };
         double first;
         Transform m;
         if (op == "transformation_matrix") op = need(c, tk, "matrix", syn);  // legacy spelling
@@ -516,13 +596,15 @@ private:
             double e[12];
             e[0] = first;
             for (int i = 1; i < 12; ++i) e[i] = num("matrix element");
-            m = Transform::from_matrix({e[0], e[3], e[6], e[1], e[4], e[7], e[2], e[5], e[8]}, {e[9], e[10], e[11]});
+            m = Transform::from_matrix({e[0], e[3], e[6], e[1], e[4], e[7], e[2], e[5], e[8]},
+                                       {e[9], e[10], e[11]});
         } else if (op == "scale") {
             const double s = num("scale");
             m = Transform::scale({s, s, s});
         } else if (op == "translate") {
             m = Transform::translate(vec("translation"));
-        } else if (op == "rotate_about_x_axis" || op == "rotate_about_y_axis" || op == "rotate_about_z_axis") {
+        } else if (op == "rotate_about_x_axis" || op == "rotate_about_y_axis" ||
+                   op == "rotate_about_z_axis") {
             m = Transform::rotate_axis(op[13] - 'x', num("angle"));
         } else if (op == "scale_differential") {
             m = Transform::scale(vec("scale"));
@@ -548,7 +630,8 @@ private:
         GroupDesc& g = d_.groups[group_];
         const Transform composed = m * g.transform;
         const double det = composed.determinant();
-        if (!(std::abs(det) > 1e-300) || !std::isfinite(det)) fail(c, "singular transformation (determinant 0)");
+        if (!(std::abs(det) > 1e-300) || !std::isfinite(det))
+            fail(c, "singular transformation (determinant 0)");
         g.transform = composed;
     }
 
@@ -565,7 +648,10 @@ private:
         do {  // plain OBJ allows several files on one line
             std::string tried;
             const std::string r = resolve_file(name, bases_for(c), &tried);
-            if (r.empty()) throw IoError(c.display, int(c.line), "material library " + show(name) + " not found (looked for " + tried + ")");
+            if (r.empty())
+                throw IoError(
+                    c.display, int(c.line),
+                    "material library " + show(name) + " not found (looked for " + tried + ")");
             load_matlib_file(d_, r, matlib_dir_, c.display, int(c.line));
         } while (tk.next(name));
     }
@@ -575,7 +661,9 @@ private:
         end(c, tk, "#include FILE");
         std::string tried;
         const std::string r = resolve_file(name, {c.dir, std::string()}, &tried);
-        if (r.empty()) throw IoError(c.display, int(c.line), "included file " + show(name) + " not found (looked for " + tried + ")");
+        if (r.empty())
+            throw IoError(c.display, int(c.line),
+                          "included file " + show(name) + " not found (looked for " + tried + ")");
         std::error_code ec;
         const std::string canon = std::filesystem::weakly_canonical(r, ec).string();
         if (std::find(include_stack_.begin(), include_stack_.end(), canon) != include_stack_.end())
@@ -617,19 +705,25 @@ private:
                 Tokens peek = tk;
                 std::string_view z;
                 double zv;
-                if (peek.next(z) && parse_double(z, zv)) { dm.origin.z = zv; tk = peek; }
+                if (peek.next(z) && parse_double(z, zv)) {
+                    dm.origin.z = zv;
+                    tk = peek;
+                }
             } else if (t == "-v") {
                 once(have_v, t);
                 dm.vertical_scale = number(c, tk, "vertical scale", syn);
                 if (dm.vertical_scale == 0) fail(c, "dem vertical scale must not be 0");
             } else {
-                fail(c, "unknown dem option " + show(t) + " (syntax: " + syn + ")" + did_you_mean(t, kDemOptions));
+                fail(c, "unknown dem option " + show(t) + " (syntax: " + syn + ")" +
+                            did_you_mean(t, kDemOptions));
             }
         }
         if (!have_file) fail(c, std::string("dem needs -filename (syntax: ") + syn + ")");
         std::string tried;
         dm.filename = resolve_file(file, bases_for(c), &tried);
-        if (dm.filename.empty()) throw IoError(c.display, int(c.line), "dem file " + show(file) + " not found (looked for " + tried + ")");
+        if (dm.filename.empty())
+            throw IoError(c.display, int(c.line),
+                          "dem file " + show(file) + " not found (looked for " + tried + ")");
         dm.tag = tag(c);
         dm.loc = here(c);
         d_.dems.push_back(std::move(dm));
@@ -693,22 +787,28 @@ void check_surface_materials(const SceneDescription& d) {
     for (std::size_t k = 0; k < nm; ++k)
         if (used[k]) work.push_back(std::uint32_t(k));
     auto reach = [&](std::uint32_t j) {
-        if (j < nm && !used[j]) { used[j] = 1; work.push_back(j); }
+        if (j < nm && !used[j]) {
+            used[j] = 1;
+            work.push_back(j);
+        }
     };
     while (!work.empty()) {
         const std::uint32_t k = work.back();
         work.pop_back();
         const MaterialDesc& m = d.materials[k];
         if (!m.defined)
-            throw ParseError(where(m), int(m.loc.line), "material '" + m.name + "' is used but not defined in any material library");
+            throw ParseError(
+                where(m), int(m.loc.line),
+                "material '" + m.name + "' is used but not defined in any material library");
         if (m.kind == MaterialDesc::Kind::mix)
             for (std::uint32_t cpt : m.components) reach(cpt);
         if (m.kind == MaterialDesc::Kind::matmap)
             for (const auto& [dn, name] : m.dn_materials) {
                 const std::uint32_t j = find_material(d, name);
                 if (j == kNone || !d.materials[j].defined)
-                    throw ParseError(where(m), int(m.loc.line), "material map '" + m.name + "': DN " + std::to_string(dn) +
-                                                                     " names undefined material '" + name + "'");
+                    throw ParseError(where(m), int(m.loc.line),
+                                     "material map '" + m.name + "': DN " + std::to_string(dn) +
+                                         " names undefined material '" + name + "'");
                 reach(j);
             }
     }
@@ -720,8 +820,10 @@ void check_surface_materials(const SceneDescription& d) {
             for (std::size_t i = 0; i < t.y.size(); ++i)
                 if (!(t.y[i] >= 0.0 && t.y[i] <= 1.0))
                     throw ParseError(where(m), int(m.loc.line),
-                                     "material '" + m.name + "' is used by surfaces but its " + what + " " +
-                                         std::to_string(t.y[i]) + (t.x.size() > 1 ? " at " + std::to_string(t.x[i]) + " nm" : std::string()) +
+                                     "material '" + m.name + "' is used by surfaces but its " +
+                                         what + " " + std::to_string(t.y[i]) +
+                                         (t.x.size() > 1 ? " at " + std::to_string(t.x[i]) + " nm"
+                                                         : std::string()) +
                                          " is outside [0, 1]");
         };
         check(m.reflectance, "reflectance");
@@ -732,8 +834,8 @@ void check_surface_materials(const SceneDescription& d) {
             const double s = m.reflectance(x) + m.transmittance(x);
             if (s > 1.0 + 1e-12)
                 throw ParseError(where(m), int(m.loc.line),
-                                 "material '" + m.name + "': reflectance + transmittance = " + std::to_string(s) +
-                                     " > 1 at " + std::to_string(x) + " nm");
+                                 "material '" + m.name + "': reflectance + transmittance = " +
+                                     std::to_string(s) + " > 1 at " + std::to_string(x) + " nm");
         };
         for (double x : m.reflectance.x) sum_ok(x);
         for (double x : m.transmittance.x) sum_ok(x);

@@ -38,30 +38,31 @@ struct PrimitiveCounts {
 
 struct MaterialStats {
     std::string name;
-    std::string kind;               ///< "srm", "transparent", "mix", "rpv", "vpd", "matmap", "bump"
+    std::string kind;  ///< "srm", "transparent", "mix", "rpv", "vpd", "matmap", "bump"
     bool defined = true;
-    std::uint64_t primitives = 0;   ///< rendered primitives using it
-    double area = 0.0;              ///< their one-sided area, world units^2
+    std::uint64_t primitives = 0;  ///< rendered primitives using it
+    double area = 0.0;             ///< their one-sided area, world units^2
 };
 
 struct SceneStats {
     std::size_t files = 0, vertices = 0, groups = 0, definition_groups = 0, clones = 0;
-    PrimitiveCounts stored;         ///< as written in the files
-    PrimitiveCounts rendered;       ///< through groups and clones, definitions only via clones
+    PrimitiveCounts stored;              ///< as written in the files
+    PrimitiveCounts rendered;            ///< through groups and clones, definitions only via clones
     std::uint64_t instanced_clones = 0;  ///< clone instances rendered (nested clones multiply)
-    Bbox3<double> bounds;           ///< world bounds of the rendered primitives (planes excluded)
-    bool unbounded = false;         ///< a rendered plane extends to infinity
-    double total_area = 0.0;        ///< sum of MaterialStats::area
+    Bbox3<double> bounds;     ///< world bounds of the rendered primitives (planes excluded)
+    bool unbounded = false;   ///< a rendered plane extends to infinity
+    double total_area = 0.0;  ///< sum of MaterialStats::area
     std::vector<MaterialStats> materials;  ///< the materials rendered primitives use, file order
-    std::size_t memory_bytes = 0;   ///< description_memory_bytes()
-    std::vector<std::string> notes; ///< caveats (DEM areas unknown, approximations...)
+    std::size_t memory_bytes = 0;          ///< description_memory_bytes()
+    std::vector<std::string> notes;        ///< caveats (DEM areas unknown, approximations...)
 };
 
 /// Computes the statistics. Rendering is traversed instance by instance (exact) while the
 /// rendered primitive count is below `exact_budget`; above it, per-group results are reused
 /// (bounds then conservative boxes of boxes, areas scaled by |det M|^(2/3) under clones that
 /// are not similarities; a note says so).
-SceneStats compute_scene_stats(const SceneDescription& scene, std::uint64_t exact_budget = 20'000'000);
+SceneStats compute_scene_stats(const SceneDescription& scene,
+                               std::uint64_t exact_budget = 20'000'000);
 
 /// Heap + inline bytes held by the description (vector capacities, strings, tables).
 std::size_t description_memory_bytes(const SceneDescription& scene);
