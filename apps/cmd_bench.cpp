@@ -18,6 +18,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -156,6 +157,13 @@ double median(std::vector<double> v) {
     return v.empty() ? 0.0 : (v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]));
 }
 
+/// Process CPU seconds (all threads): robust against other load on a shared machine.
+double cpu_seconds() {
+    timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
 double seconds_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -208,15 +216,17 @@ int run_bench(const BenchOptions& o, const GlobalOptions& g) {
     SceneGeometry geom;
     for (int t : threads) {
         tbb::task_arena arena(t);
-        std::vector<double> times;
+        std::vector<double> times, cpu;
         const int build_reps = d.triangles.size() + d.discs.size() > 200000 ? std::min(reps, 3) : reps;
         for (int r = 0; r < build_reps; ++r) {
+            const double c0 = cpu_seconds();
             const auto t0 = std::chrono::steady_clock::now();
             arena.execute([&] { geom = build_scene_geometry(d, {}, BenchTbbExecutor{}); });
             times.push_back(seconds_since(t0));
+            cpu.push_back(cpu_seconds() - c0);
         }
         emit({{"type", "build"}, {"tracer", "ararat"}, {"scene", label}, {"threads", t},
-              {"median_s", median(times)}, {"reps", build_reps}});
+              {"median_s", median(times)}, {"cpu_s", median(cpu)}, {"reps", build_reps}});
     }
     if (threads.empty()) geom = build_scene_geometry(d, {}, BenchTbbExecutor{});
     const std::size_t prims = geom.stored_primitive_count();
@@ -263,10 +273,11 @@ int run_bench(const BenchOptions& o, const GlobalOptions& g) {
         const bool occlusion = s.query == 1;
         for (int t : threads) {
             tbb::task_arena arena(t);
-            std::vector<double> times;
+            std::vector<double> times, cpu;
             std::size_t n_hit = 0;
             for (int r = 0; r < reps; ++r) {
                 std::atomic<std::size_t> hit_count{0};
+                const double c0 = cpu_seconds();
                 const auto t0 = std::chrono::steady_clock::now();
                 arena.execute([&] {
                     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, rays.size(), 1024),
@@ -292,12 +303,14 @@ int run_bench(const BenchOptions& o, const GlobalOptions& g) {
                                       });
                 });
                 times.push_back(seconds_since(t0));
+                cpu.push_back(cpu_seconds() - c0);
                 n_hit = hit_count;
             }
             const double med = median(times);
             emit({{"type", "trace"}, {"tracer", "ararat"}, {"scene", label}, {"rayset", s.name},
                   {"query", occlusion ? "occluded" : "closest"}, {"threads", t}, {"n_rays", rays.size()},
                   {"median_s", med}, {"mrays_s", med > 0 ? double(rays.size()) / med * 1e-6 : 0.0},
+                  {"cpu_s", median(cpu)}, {"mrays_cpu_s", median(cpu) > 0 ? double(rays.size()) / median(cpu) * 1e-6 : 0.0},
                   {"hit_frac", rays.empty() ? 0.0 : double(n_hit) / double(rays.size())}, {"reps", reps}});
         }
         if (!o.dump_hits.empty()) {

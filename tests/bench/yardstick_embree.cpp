@@ -20,6 +20,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -147,6 +148,13 @@ std::vector<std::string> split(const std::string& s) {
     return out;
 }
 
+/// Process CPU seconds (all threads): robust against other load on a shared machine.
+double cpu_seconds() {
+    timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
 double median(std::vector<double> v) {
     std::sort(v.begin(), v.end());
     return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
@@ -208,24 +216,28 @@ int main(int argc, char** argv) {
     long long scene_bytes = 0;
     for (int t : threads) {
         if (scene) rtcReleaseScene(scene);
+        scene = nullptr;
         if (dev) rtcReleaseDevice(dev);
         const std::string cfg = "threads=" + std::to_string(t);
         dev = rtcNewDevice(cfg.c_str());
         if (!dev) fail("rtcNewDevice failed");
         rtcSetDeviceMemoryMonitorFunction(dev, monitor, nullptr);
         tbb::task_arena arena(t);
-        std::vector<double> times;
+        std::vector<double> times, cpu;
         const int build_reps = n_tri > 400000 ? std::min(reps, 3) : reps;
         for (int r = 0; r < build_reps; ++r) {
             if (scene) rtcReleaseScene(scene);
+            scene = nullptr;
             const long long before = g_bytes;
+            const double c0 = cpu_seconds();
             const auto t0 = std::chrono::steady_clock::now();
             arena.execute([&] { scene = build(dev, mesh); });
             times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+            cpu.push_back(cpu_seconds() - c0);
             scene_bytes = g_bytes - before;
         }
-        std::printf("{\"type\":\"build\",\"tracer\":\"embree\",\"scene\":\"%s\",\"threads\":%d,\"median_s\":%.6g,\"reps\":%d}\n",
-                    obj.c_str(), t, median(times), build_reps);
+        std::printf("{\"type\":\"build\",\"tracer\":\"embree\",\"scene\":\"%s\",\"threads\":%d,\"median_s\":%.6g,\"cpu_s\":%.6g,\"reps\":%d}\n",
+                    obj.c_str(), t, median(times), median(cpu), build_reps);
     }
     // Geometry buffers Embree was given (vertices 12 B, index triples 12 B) vs the rest.
     const long long buffer_bytes = (long long)(mesh.v.size() * sizeof(float) + mesh.idx.size() * sizeof(std::uint32_t));
@@ -246,10 +258,11 @@ int main(int argc, char** argv) {
         std::vector<FileHit> hits(rays.size());
         for (int t : threads) {
             tbb::task_arena arena(t);
-            std::vector<double> times;
+            std::vector<double> times, cpu;
             std::size_t n_hit = 0;
             for (int r = 0; r < reps; ++r) {
                 std::atomic<std::size_t> hit_count{0};
+                const double c0 = cpu_seconds();
                 const auto t0 = std::chrono::steady_clock::now();
                 arena.execute([&] {
                     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, rays.size(), 1024), [&](const tbb::blocked_range<std::size_t>& br) {
@@ -284,13 +297,15 @@ int main(int argc, char** argv) {
                     });
                 });
                 times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+                cpu.push_back(cpu_seconds() - c0);
                 n_hit = hit_count;
             }
             const double med = median(times);
             std::printf("{\"type\":\"trace\",\"tracer\":\"embree\",\"scene\":\"%s\",\"rayset\":\"%s\",\"query\":\"%s\","
-                        "\"threads\":%d,\"n_rays\":%zu,\"median_s\":%.6g,\"mrays_s\":%.6g,\"hit_frac\":%.6g,\"reps\":%d}\n",
+                        "\"threads\":%d,\"n_rays\":%zu,\"median_s\":%.6g,\"mrays_s\":%.6g,\"cpu_s\":%.6g,"
+                        "\"mrays_cpu_s\":%.6g,\"hit_frac\":%.6g,\"reps\":%d}\n",
                         obj.c_str(), name.c_str(), query == 1 ? "occluded" : "closest", t, rays.size(), med,
-                        double(rays.size()) / med * 1e-6, double(n_hit) / double(std::max<std::size_t>(rays.size(), 1)), reps);
+                        double(rays.size()) / med * 1e-6, median(cpu), double(rays.size()) / median(cpu) * 1e-6, double(n_hit) / double(std::max<std::size_t>(rays.size(), 1)), reps);
             std::fflush(stdout);
         }
         if (!dump_hits.empty()) {
