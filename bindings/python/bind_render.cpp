@@ -67,8 +67,19 @@ py::dict to_dict(const io::RunResult& r) {
     }
     if (r.image_width > 0) {
         const std::vector<py::ssize_t> shape{r.image_height, r.image_width, py::ssize_t(nb)};
-        d["image"] = py::array_t<float>(shape, r.image_radiance.data());
-        d["image_stderr"] = py::array_t<float>(shape, r.image_stderr.data());
+        if (!r.image_radiance.empty()) {
+            d["image"] = py::array_t<float>(shape, r.image_radiance.data());
+            d["image_stderr"] = py::array_t<float>(shape, r.image_stderr.data());
+        }
+        if (!r.view_images.empty()) {  // brf sensor: one BRF map per view
+            py::list maps, maps_se;
+            for (const auto& im : r.view_images) {
+                maps.append(py::array_t<float>(shape, im.radiance.data()));
+                maps_se.append(py::array_t<float>(shape, im.stderr.data()));
+            }
+            d["view_images"] = maps;
+            d["view_images_stderr"] = maps_se;
+        }
     }
     py::dict st;
     st["rays_traced"] = r.stats.rays_traced;
@@ -167,7 +178,8 @@ void bind_render(py::module_& m) {
         "results JSON as numpy arrays: bands_nm, view_zenith_deg, view_azimuth_deg, brf (views x bands;\n"
         "'radiance' for a perspective sensor), stderr, single_uncollided, single_collided, multiple\n"
         "(each with *_stderr), views (per-view by_order), albedo (+ albedo_stderr) for an albedo\n"
-        "sensor, image (+ image_stderr, height x width x bands) for a perspective sensor, stats, json.\n"
+        "sensor, image (+ image_stderr, height x width x bands) for a perspective sensor, view_images\n"
+        "(+ view_images_stderr: one BRF map per view) for a brf sensor with output.image, stats, json.\n"
         "The GIL is released while tracing.");
 }
 

@@ -348,3 +348,31 @@ TEST_CASE("albedo sensor through a job: Lambertian plane albedo = rho", "[render
     CHECK(r.albedo->value[0] == Approx(0.42).epsilon(1e-5));
     CHECK(r.albedo->value[1] == Approx(0.42).epsilon(1e-5));
 }
+
+#if ARARAT_HAVE_HEAVY
+TEST_CASE("brf sensor images: one BRF map per view; a meshed plane's map is rho everywhere", "[render]") {
+    Scratch s;
+    s.write("m.matlib", "srm soil 0.35\nsrm black 0\n");
+    // plane with a black square 1 cm above the east half of the target; sun at the zenith so
+    // that the square casts no visible shadow: the map must be rho west, 0 east
+    s.write("scene.obj", ground_mesh(10, 5.0, "soil") + "usemtl black\nv 0 -4 0.01\nv 4 -4 0.01\nv 4 4 0.01\nv 0 4 0.01\nf -4 -3 -2 -1\n");
+    const auto r = s.run(kBrfJob, {"output.image=\"brf.exr\"", "sensor.pixels=[8, 8]", "sensor.view_zenith_deg=[0]",
+                                   "sampling.rays_per_view=20000", "sun.zenith_deg=0"});
+    REQUIRE(r.views.size() == 1);
+    REQUIRE(!r.views[0].image.empty());
+    const image::ImageData im = image::read_image(r.views[0].image);
+    REQUIRE(im.width == 8);
+    REQUIRE(im.channels.size() == 4);
+    for (int y = 0; y < 8; ++y)
+        for (int x = 0; x < 8; ++x) {
+            const float expect = x < 4 ? 0.35f : 0.0f;  // west half soil, east half black
+            CHECK(im.at(x, y, 0) == Approx(expect).margin(1e-5));
+            CHECK(im.at(x, y, 2) < 1e-5f);
+        }
+    // the deterministic fixed-point sums agree for 1 and 2 threads
+    const auto r1 = s.run(kBrfJob, {"output.image=\"brf1.exr\"", "sensor.pixels=[8, 8]", "sensor.view_zenith_deg=[0]",
+                                    "sampling.rays_per_view=20000", "sun.zenith_deg=0"}, 1);
+    const image::ImageData im1 = image::read_image(r1.views[0].image);
+    CHECK(im1.pixels == im.pixels);
+}
+#endif

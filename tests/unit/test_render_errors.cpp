@@ -68,7 +68,7 @@ TEST_CASE("run_job: no light, bad sky map, image for a non-imaging sensor", "[re
     CHECK(t.error({"sun.irradiance=0"}).find("no light") != std::string::npos);
     t.put("sky.exr", "this is not an image");
     CHECK(t.error({"sky.radiance=\"sky.exr\""}).find("sky.exr") != std::string::npos);
-    CHECK(t.error({"output.image=\"x.exr\""}).find("perspective") != std::string::npos);
+    CHECK(t.error({"output.image=\"x.exr\"", "sensor.type=albedo"}).find("albedo sensor makes no image") != std::string::npos);
     t.put("sun.dat", "500 1.0\n400 2.0\n");
     CHECK(t.error({"sun.irradiance=\"sun.dat\""}).find("sun.dat:2: wavelengths must increase") != std::string::npos);
 }

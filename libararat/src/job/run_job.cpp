@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cctype>
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <filesystem>
 #include <set>
@@ -190,8 +191,11 @@ void render(const G& geom, const JobSpec& job, const MaterialTable& mats, const 
         const auto views = view_grid(job.sensor.view_zenith_deg, job.sensor.view_azimuth_deg);
         const std::uint64_t n = std::uint64_t(job.sampling.rays_per_view);
         const std::uint64_t cap = job.sampling.max_rays_per_view > 0 ? std::uint64_t(job.sampling.max_rays_per_view) : 64 * n;
+        std::optional<BrfImages> images;
+        if (!job.output.image.empty()) images.emplace(job.sensor.pixels[0], job.sensor.pixels[1], views.size(), bands.size());
+        BrfImages* im = images ? &*images : nullptr;
         std::vector<TallyStats> acc = render_brf(tracer, spec, views, target, 0, n, n, seed, is.orders_tallied, pfor,
-                                                 counts, opt.progress);
+                                                 counts, opt.progress, im);
         // target_rel_error: add rounds of n rays until every BRF's SE / value is small enough
         std::uint64_t done = n;
         auto converged = [&] {
@@ -205,7 +209,7 @@ void render(const G& geom, const JobSpec& job, const MaterialTable& mats, const 
         while (job.sampling.target_rel_error > 0 && done < cap && !converged()) {
             const std::uint64_t more = std::min(n, cap - done);
             const auto extra = render_brf(tracer, spec, views, target, done, more, more, seed, is.orders_tallied,
-                                          pfor, counts, opt.progress);
+                                          pfor, counts, opt.progress, im);
             for (std::size_t v = 0; v < views.size(); ++v) acc[v].merge(extra[v]);
             done += more;
         }
@@ -214,6 +218,24 @@ void render(const G& geom, const JobSpec& job, const MaterialTable& mats, const 
                                    " not reached within " + std::to_string(cap) + " rays per view");
         for (std::size_t v = 0; v < views.size(); ++v)
             res.views.push_back(view_result(acc[v], views[v].zenith_deg, views[v].azimuth_deg));
+        if (images) {
+            // one BRF map per view: bands, then their standard errors
+            const std::size_t nb = bands.size();
+            res.image_width = images->width();
+            res.image_height = images->height();
+            for (std::size_t v = 0; v < views.size(); ++v) {
+                RunResult::Image img;
+                img.radiance.resize(std::size_t(images->width()) * std::size_t(images->height()) * nb);
+                img.stderr = img.radiance;
+                for (int y = 0; y < images->height(); ++y)
+                    for (int x = 0; x < images->width(); ++x)
+                        for (std::size_t b = 0; b < nb; ++b) {
+                            const std::size_t k = (std::size_t(y) * std::size_t(images->width()) + std::size_t(x)) * nb + b;
+                            images->pixel(v, x, y, b, img.radiance[k], img.stderr[k]);
+                        }
+                res.view_images.push_back(std::move(img));
+            }
+        }
     } else if (job.sensor.type == "albedo") {
         const TallyStats a = render_albedo(tracer, spec, target, std::uint64_t(job.sampling.rays_per_view), seed,
                                            is.orders_tallied, pfor, counts, opt.progress);
@@ -257,8 +279,8 @@ RunResult run_job(const JobSpec& job, const RunOptions& opt) {
     res.version = kVersion;
     res.job_json = job_to_json(job);
     res.sensor = job.sensor.type;
-    if (job.sensor.type != "perspective" && !job.output.image.empty())
-        throw JobError(job.source, 0, "output.image is written for sensor.type = \"perspective\" only");
+    if (job.sensor.type == "albedo" && !job.output.image.empty())
+        throw JobError(job.source, 0, "output.image: the albedo sensor makes no image (use brf or perspective)");
 
     // 1. Bands and illumination (cheap; errors before the scene is read).
     WavebandSet bands = job.spectral.rsr.empty() ? WavebandSet::impulses(job.spectral.bands_nm)
@@ -332,24 +354,40 @@ RunResult run_job(const JobSpec& job, const RunOptions& opt) {
 
     // 5. Outputs: images first, then the JSON that names them.
     if (!job.output.image.empty()) {
-        image::ImageData im;
-        im.width = res.image_width;
-        im.height = res.image_height;
         const std::size_t nb = bands.size();
-        for (const auto& n : res.band_names) im.channels.push_back(n);
-        for (const auto& n : res.band_names) im.channels.push_back(n + ".stderr");
-        im.pixels.resize(std::size_t(im.width) * std::size_t(im.height) * 2 * nb);
-        for (std::size_t p = 0; p < std::size_t(im.width) * std::size_t(im.height); ++p)
-            for (std::size_t b = 0; b < nb; ++b) {
-                im.pixels[p * 2 * nb + b] = res.image_radiance[p * nb + b];
-                im.pixels[p * 2 * nb + nb + b] = res.image_stderr[p * nb + b];
-            }
+        auto write = [&](const std::string& path, const std::vector<float>& val, const std::vector<float>& se) {
+            image::ImageData im;
+            im.width = res.image_width;
+            im.height = res.image_height;
+            for (const auto& n : res.band_names) im.channels.push_back(n);
+            for (const auto& n : res.band_names) im.channels.push_back(n + ".stderr");
+            im.pixels.resize(std::size_t(im.width) * std::size_t(im.height) * 2 * nb);
+            for (std::size_t p = 0; p < std::size_t(im.width) * std::size_t(im.height); ++p)
+                for (std::size_t b = 0; b < nb; ++b) {
+                    im.pixels[p * 2 * nb + b] = val[p * nb + b];
+                    im.pixels[p * 2 * nb + nb + b] = se[p * nb + b];
+                }
 #if ARARAT_HAVE_IMAGE
-        image::write_image(job.output.image, im);
+            image::write_image(path, im);
 #else
-        throw JobError(job.source, 0, "output.image needs the OpenImageIO adapter (build with ARARAT_WITH_HEAVY)");
+            throw JobError(path, 0, "output.image needs the OpenImageIO adapter (build with ARARAT_WITH_HEAVY)");
 #endif
-        res.views.front().image = job.output.image;
+        };
+        if (job.sensor.type == "perspective") {
+            write(job.output.image, res.image_radiance, res.image_stderr);
+            res.views.front().image = job.output.image;
+        } else {
+            const std::filesystem::path base(job.output.image);
+            for (std::size_t v = 0; v < res.views.size(); ++v) {
+                char tag[64];
+                std::snprintf(tag, sizeof tag, "_vza%g_vaa%g", res.views[v].zenith_deg, res.views[v].azimuth_deg);
+                std::string name = base.stem().string();
+                name.append(tag).append(base.extension().string());
+                const std::string path = (base.parent_path() / name).string();
+                write(path, res.view_images[v].radiance, res.view_images[v].stderr);
+                res.views[v].image = path;
+            }
+        }
     }
     if (!job.output.json.empty()) write_text_atomic(job.output.json, results_to_json(res));
     for (const auto& w : res.warnings)

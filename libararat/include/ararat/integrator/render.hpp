@@ -93,6 +93,48 @@ struct RenderCounts {
 
 inline constexpr std::uint64_t kChunk = 1024;
 
+/// Optional per-view BRF maps of a brf sensor: the target rectangle cut into width x height
+/// cells (column 0 at the west edge, row 0 at the north edge); each primary sample adds to the
+/// cell its target point falls in. Sums are kept in 2^-24 fixed point in atomic 64-bit
+/// integers, so they are exact and independent of the order threads add them in (bitwise
+/// determinism without per-chunk copies of the images).
+class BrfImages {
+public:
+    BrfImages(int width, int height, std::size_t views, std::size_t bands)
+        : w_(width), h_(height), nb_(bands), views_(views),
+          sum_(std::size_t(width) * std::size_t(height) * bands * views),
+          sum2_(sum_.size()), n_(std::size_t(width) * std::size_t(height) * views) {}
+    int width() const { return w_; }
+    int height() const { return h_; }
+    void add(std::size_t view, double u1, double u2, const SampleTally& t, const std::vector<double>& scale) {
+        const int x = std::min(w_ - 1, int(u1 * w_)), y = h_ - 1 - std::min(h_ - 1, int(u2 * h_));
+        const std::size_t px = view * std::size_t(w_) * std::size_t(h_) + std::size_t(y) * std::size_t(w_) + std::size_t(x);
+        n_[px].fetch_add(1, std::memory_order_relaxed);
+        for (std::size_t b = 0; b < nb_; ++b) {
+            const double v = double(t.total[b]) * scale[b];
+            sum_[px * nb_ + b].fetch_add(std::llround(v * kScale), std::memory_order_relaxed);
+            sum2_[px * nb_ + b].fetch_add(std::llround(v * v * kScale), std::memory_order_relaxed);
+        }
+    }
+    /// Mean and standard error of the mean of pixel (x, y) of a view, band b.
+    void pixel(std::size_t view, int x, int y, std::size_t b, float& mean, float& se) const {
+        const std::size_t px = view * std::size_t(w_) * std::size_t(h_) + std::size_t(y) * std::size_t(w_) + std::size_t(x);
+        const double n = double(n_[px].load());
+        if (n < 1) { mean = 0; se = 0; return; }
+        const double m = double(sum_[px * nb_ + b].load()) / kScale / n;
+        const double m2 = double(sum2_[px * nb_ + b].load()) / kScale / n;
+        mean = float(m);
+        se = n > 1 ? float(std::sqrt(std::max(0.0, m2 - m * m) * n / (n - 1) / n)) : 0.f;
+    }
+
+private:
+    static constexpr double kScale = 16777216.0;  // 2^24
+    int w_, h_;
+    std::size_t nb_, views_;
+    std::vector<std::atomic<std::int64_t>> sum_, sum2_;
+    std::vector<std::atomic<std::uint32_t>> n_;
+};
+
 /// One reflectance-factor estimate per view (BRF with a sun, HDRF with sun + sky): n_rays
 /// uniform samples over the target. first_sample lets a caller add rounds (target_rel_error).
 template <class G>
@@ -100,7 +142,7 @@ std::vector<TallyStats> render_brf(const PathTracer<G>& tracer, const SpectralSe
                                    const std::vector<ViewDirection>& views, const TargetArea& target,
                                    std::uint64_t first_sample, std::uint64_t n_rays, std::uint64_t total_strata,
                                    std::uint64_t seed, int orders, const ParallelFor& pfor, RenderCounts& counts,
-                                   const Progress& progress = {}) {
+                                   const Progress& progress = {}, BrfImages* images = nullptr) {
     const std::size_t nb = spec.bands->size();
     const std::vector<double> e = spec.e_total();
     std::vector<double> scale(nb);
@@ -123,6 +165,7 @@ std::vector<TallyStats> render_brf(const PathTracer<G>& tracer, const SpectralSe
             SampleTally t(nb, orders);
             tracer.trace(brf_primary_ray(target, to_sensor, u1, u2), light, rng, t, partial_counts[job]);
             partial[job].add(t, scale);
+            if (images) images->add(v, u1, u2, t, scale);
         }
         if (progress) progress(double(done.fetch_add(1) + 1) / double(n_jobs));
     });

@@ -44,6 +44,11 @@ struct RunResult {
     /// Perspective sensor: radiance and its standard error per pixel, interleaved by band.
     int image_width = 0, image_height = 0;
     std::vector<float> image_radiance, image_stderr;
+    /// BRF sensor with output.image: one BRF map per view over the target (same layout).
+    struct Image {
+        std::vector<float> radiance, stderr;
+    };
+    std::vector<Image> view_images;
     RunStats stats;
     std::vector<std::string> warnings;
 };
