@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -84,10 +85,14 @@ int run_info(const InfoOptions& o, const GlobalOptions& g) {
     out << "groups     " << s.groups << " (" << s.definition_groups << " #define), clones "
         << s.clones << " (" << s.instanced_clones << " instances rendered)\n";
     out << "primitives          stored      rendered\n";
+    auto num = [](std::uint64_t v) {
+        return v == std::numeric_limits<std::uint64_t>::max() ? std::string(">= 2^64")
+                                                              : std::to_string(v);
+    };
     auto row = [&](const char* name, std::uint64_t a, std::uint64_t b) {
         if (a == 0 && b == 0) return;
-        out << "  " << std::left << std::setw(16) << name << std::right << std::setw(10) << a
-            << std::setw(14) << b << "\n";
+        out << "  " << std::left << std::setw(16) << name << std::right << std::setw(10) << num(a)
+            << " " << std::setw(13) << num(b) << "\n";
     };
     row("triangles", s.stored.triangles, s.rendered.triangles);
     row("discs", s.stored.discs, s.rendered.discs);

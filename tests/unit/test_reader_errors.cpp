@@ -73,6 +73,9 @@ TEST_CASE("reader errors: index zero or out of range", "[reader][errors]") {
     require_parse_error(V3 + "sph 7 1\n", 4, "out of range");
     require_parse_error(V3 + "!n 4 0 0 1\n", 4, "out of range");
     require_parse_error(V3 + "!local 0 0 1\n", 4, "index 0 is invalid");
+    // INT64_MIN: -k would overflow (found by the hand-written hard cases in tests/fuzz/regressions)
+    require_parse_error("v 0 0 0\nf -9223372036854775808 1 1\n", 2, "reaches before the first vertex");
+    require_parse_error("v 0 0 0\nf 1 1 18446744073709551615\n", 2, "not an integer");
 }
 
 TEST_CASE("reader errors: undefined group or material", "[reader][errors]") {
@@ -122,6 +125,7 @@ TEST_CASE("reader errors: degenerate geometry", "[reader][errors]") {
     require_parse_error(V3 + "!{\ng a\n!}\nclone 0 0 0 Transform 1 0 0 1 0 0 0 0 1 a\n", 7,
                         "singular");
     require_parse_error(V3 + "!n 1 0 0 0\n", 4, "zero vector");
+    require_parse_error("v 1e308 1e308 1e308\nv -1e308 0 0\nv 0 -1e308 1e308\nf 1 2 3\n", 4, "overflow");
 }
 
 TEST_CASE("reader errors: missing files", "[reader][errors]") {

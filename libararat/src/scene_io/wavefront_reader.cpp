@@ -209,7 +209,7 @@ private:
                             " out of range (" + std::to_string(n) + " vertices so far)");
             return std::uint32_t(k - 1);
         }
-        if (-k > n)
+        if (k < -n)  // not -k > n: -INT64_MIN overflows
             fail(c, std::string(what) + ": relative vertex index " + std::to_string(k) +
                         " reaches before the first vertex (" + std::to_string(n) +
                         " vertices so far)");
@@ -464,6 +464,8 @@ private:
             const std::uint32_t a = face_[0], b = face_[i], e = face_[i + 1];
             const Vec3d u = d_.vertices[b] - d_.vertices[a], w = d_.vertices[e] - d_.vertices[a];
             const double cr = length(cross(u, w));
+            if (!std::isfinite(cr))
+                fail(c, "triangle too large: its edge products overflow double precision");
             if (!(cr > 1e-12 * length(u) * length(w))) {
                 if (face_.size() == 3)
                     fail(c, "zero-area triangle (collinear or repeated vertices)");
