@@ -148,6 +148,13 @@ TEST_CASE("stats: exact world bounds", "[stats]") {
         CHECK(b.lo == Vec3d{0, -1, 1});
         CHECK(b.hi == Vec3d{2, 3, 7});
     }
+    SECTION("spheroid bounds with r > 1 (an old reader's defect)") {
+        const auto b = compute_scene_stats(parse("v 1 2 3\nv 1 2 5\nspheroid 1 2 3\n")).bounds;
+        CHECK(b.lo.x == Approx(-2));
+        CHECK(b.hi.y == Approx(5));
+        CHECK(b.lo.z == Approx(3));
+        CHECK(b.hi.z == Approx(5));
+    }
     SECTION("a spheroid turned by a clone Rx 90") {
         const auto d =
             parse("!{\n#define\ng s\nv 0 0 0\nv 0 0 4\nspheroid 1 2 1\n!}\nclone 0 0 0 Rx 90 s\n");
