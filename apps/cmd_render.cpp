@@ -42,6 +42,7 @@ Action add_render(CLI::App& app, const GlobalOptions& g) {
         int threads = 0;
         long long seed = -1;
         std::string output;
+        std::string dump_rays;
     };
     auto o = std::make_shared<Opts>();
     app.description(
@@ -55,6 +56,9 @@ Action add_render(CLI::App& app, const GlobalOptions& g) {
         ->check(CLI::Range(1, 1024));
     app.add_option("--seed", o->seed, "random seed (same as --set sampling.seed=S)")->check(CLI::NonNegativeNumber);
     app.add_option("-o,--output", o->output, "results JSON (same as --set output.json=FILE)");
+    app.add_option("--dump-rays", o->dump_rays,
+                   "record the render's rays into DIR/rays_render_{closest,shadow}.bin for\n"
+                   "`ararat bench --load-rays DIR --raysets render_closest,render_shadow` (one thread)");
     return [o, &g]() {
         std::vector<std::string> sets = o->sets;
         if (o->seed >= 0) sets.push_back("sampling.seed=" + std::to_string(o->seed));
@@ -62,6 +66,7 @@ Action add_render(CLI::App& app, const GlobalOptions& g) {
         if (!o->output.empty()) job.output.json = o->output;
         io::RunOptions ro;
         ro.threads = o->threads;
+        ro.dump_rays_dir = o->dump_rays;
         ProgressBar bar;
         if (!g.quiet && stderr_is_terminal()) ro.progress = [&bar](double f) { bar(f); };
         ro.warn = [&g](const std::string& w) {

@@ -87,6 +87,8 @@ py::dict to_dict(const io::RunResult& r) {
     st["camera_paths"] = r.stats.camera_paths;
     st["seconds"] = r.stats.seconds;
     st["build_seconds"] = r.stats.build_seconds;
+    st["trace_seconds"] = r.stats.trace_seconds;
+    st["trace_cpu_seconds"] = r.stats.trace_cpu_seconds;
     st["threads"] = r.stats.threads;
     st["scene_primitives"] = r.stats.scene_primitives;
     st["stored_primitives"] = r.stats.stored_primitives;

@@ -57,6 +57,7 @@ std::string results_to_json(const RunResult& r) {
     o["stats"] = {{"rays_traced", r.stats.rays_traced},     {"shadow_rays", r.stats.shadow_rays},
                   {"camera_paths", r.stats.camera_paths},   {"depth_limited_paths", r.stats.depth_limited},
                   {"seconds", r.stats.seconds},             {"build_seconds", r.stats.build_seconds},
+                  {"trace_seconds", r.stats.trace_seconds}, {"trace_cpu_seconds", r.stats.trace_cpu_seconds},
                   {"threads", r.stats.threads},             {"scene_primitives", r.stats.scene_primitives},
                   {"stored_primitives", r.stats.stored_primitives}, {"memory_bytes", r.stats.memory_bytes}};
     o["warnings"] = r.warnings;

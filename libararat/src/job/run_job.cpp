@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cctype>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cmath>
 #include <filesystem>
@@ -18,6 +19,7 @@
 #include "ararat/integrator/render.hpp"
 #include "ararat/io/results.hpp"
 #include "ararat/io/scene_reader.hpp"
+#include "ray_recorder.hpp"
 #include "scene_adapter.hpp"
 #include "spectra_files.hpp"
 
@@ -309,8 +311,9 @@ RunResult run_job(const JobSpec& job, const RunOptions& opt) {
     for (const auto& w : d.warnings) res.warnings.push_back(w);
     const MaterialTable mats = make_materials(d, bands);
     std::optional<tbb::global_control> limit;
-    if (opt.threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, std::size_t(opt.threads));
-    res.stats.threads = opt.threads > 0 ? opt.threads : int(tbb::this_task_arena::max_concurrency());
+    const int threads = opt.dump_rays_dir.empty() ? opt.threads : 1;
+    if (threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+    res.stats.threads = threads > 0 ? threads : int(tbb::this_task_arena::max_concurrency());
     const auto tb = std::chrono::steady_clock::now();
     const SceneAdapter geom(d);
     res.stats.build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tb).count();
@@ -340,14 +343,29 @@ RunResult run_job(const JobSpec& job, const RunOptions& opt) {
     target.z_start = std::max(z_hi - off.z, target.z_ref);
 
     // 4. Render.
-    if (job.scene.periodic) {
-        const Tile tile{Real(xy[0] - off.x), Real(xy[1] - off.y), Real(xy[2] - off.x), Real(xy[3] - off.y),
-                        Real(z_lo - off.z), Real(z_hi - off.z)};
-        const PeriodicGeometry<SceneAdapter> pg(geom, tile);
-        render(pg, job, mats, bands, sun, sky, map, target, off, opt, res);
+    const auto t_trace = std::chrono::steady_clock::now();
+    const std::clock_t c_trace = std::clock();
+    const Tile tile{Real(xy[0] - off.x), Real(xy[1] - off.y), Real(xy[2] - off.x), Real(xy[3] - off.y),
+                    Real(z_lo - off.z), Real(z_hi - off.z)};
+    auto run = [&](const auto& g) {
+        if (job.scene.periodic) {
+            const PeriodicGeometry<std::decay_t<decltype(g)>> pg(g, tile);
+            render(pg, job, mats, bands, sun, sky, map, target, off, opt, res);
+        } else {
+            render(g, job, mats, bands, sun, sky, map, target, off, opt, res);
+        }
+    };
+    if (opt.dump_rays_dir.empty()) {
+        run(geom);
     } else {
-        render(geom, job, mats, bands, sun, sky, map, target, off, opt, res);
+        RecordedRays rec;
+        rec.offset = off;
+        run(RecordingGeometry<SceneAdapter>(geom, rec));
+        std::filesystem::create_directories(opt.dump_rays_dir);
+        rec.write(opt.dump_rays_dir);
     }
+    res.stats.trace_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_trace).count();
+    res.stats.trace_cpu_seconds = double(std::clock() - c_trace) / CLOCKS_PER_SEC;
     res.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (res.stats.depth_limited)
         res.warnings.push_back(std::to_string(res.stats.depth_limited) + " paths reached the safety depth limit");

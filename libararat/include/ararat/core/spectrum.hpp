@@ -22,13 +22,21 @@ inline constexpr std::size_t kMaxBands = 64;
 /// entries are meaningful; arithmetic touches only those.
 class SpectralBundle {
 public:
-    SpectralBundle() = default;
-    SpectralBundle(std::size_t n, float value) : n_(std::uint32_t(n)) { std::fill_n(v_.begin(), n, value); }
+    /// An empty bundle (size 0). Storage beyond size() is never read, so it is not cleared:
+    /// bundles are created per path vertex and must cost nothing beyond their N bands.
+    SpectralBundle() {}
+    SpectralBundle(std::size_t n, float value) : n_(std::uint32_t(n)) { std::fill_n(v_, n, value); }
+    SpectralBundle(const SpectralBundle& o) : n_(o.n_) { std::copy_n(o.v_, n_, v_); }
+    SpectralBundle& operator=(const SpectralBundle& o) {
+        n_ = o.n_;
+        std::copy_n(o.v_, n_, v_);
+        return *this;
+    }
 
     std::size_t size() const { return n_; }
     float operator[](std::size_t i) const { return v_[i]; }
     float& operator[](std::size_t i) { return v_[i]; }
-    const float* data() const { return v_.data(); }
+    const float* data() const { return v_; }
 
     float max_value() const {
         float m = 0.f;
@@ -55,8 +63,8 @@ public:
     friend SpectralBundle operator*(float s, SpectralBundle a) { return a *= s; }
 
 private:
-    std::array<float, kMaxBands> v_{};
     std::uint32_t n_ = 0;
+    float v_[kMaxBands];
 };
 
 /// A tabulated function of wavelength, linearly interpolated, constant beyond its ends.

@@ -85,12 +85,13 @@ private:
     /// in a neighbour, seg is returned shifted (its origin in that neighbour's frame).
     bool segment_intersect(Ray& seg, Hit& hit) const {
         bool found = g_.intersect(seg, hit);
+        int sx0, sx1, sy0, sy1;
+        if (!neighbour_range(seg, sx0, sx1, sy0, sy1)) return found;
         const Bbox3<Real> b = g_.finite_bounds();
-        if (b.empty()) return found;
         const Real wx = tile_.x1 - tile_.x0, wy = tile_.y1 - tile_.y0;
         const Vec3r org0 = seg.org;
-        for (int sx = -1; sx <= 1; ++sx)
-            for (int sy = -1; sy <= 1; ++sy) {
+        for (int sx = sx0; sx <= sx1; ++sx)
+            for (int sy = sy0; sy <= sy1; ++sy) {
                 if (sx == 0 && sy == 0) continue;
                 Ray s2 = seg;  // t_max = the closest hit so far
                 s2.org = {org0.x + Real(sx) * wx, org0.y + Real(sy) * wy, org0.z};
@@ -107,11 +108,12 @@ private:
     }
     bool segment_occluded(const Ray& seg) const {
         if (g_.occluded(seg)) return true;
+        int sx0, sx1, sy0, sy1;
+        if (!neighbour_range(seg, sx0, sx1, sy0, sy1)) return false;
         const Bbox3<Real> b = g_.finite_bounds();
-        if (b.empty()) return false;
         const Real wx = tile_.x1 - tile_.x0, wy = tile_.y1 - tile_.y0;
-        for (int sx = -1; sx <= 1; ++sx)
-            for (int sy = -1; sy <= 1; ++sy) {
+        for (int sx = sx0; sx <= sx1; ++sx)
+            for (int sy = sy0; sy <= sy1; ++sy) {
                 if (sx == 0 && sy == 0) continue;
                 Ray s2 = seg;
                 s2.org.x += Real(sx) * wx;
@@ -121,6 +123,28 @@ private:
                 if (g_.occluded(s2)) return true;
             }
         return false;
+    }
+    /// Which neighbour shifts (-1, 0, +1 per axis) can reach geometry for this in-tile segment:
+    /// only those where the segment comes within the geometry's overhang of a tile face.
+    /// Returns false when no shift can (the common case: nothing to test).
+    bool neighbour_range(const Ray& seg, int& sx0, int& sx1, int& sy0, int& sy1) const {
+        const Bbox3<Real> b = g_.finite_bounds();
+        if (b.empty()) return false;
+        // the segment's extent (its end is finite: the lateral exit or the closest hit so far)
+        Real lo[2], hi[2];
+        for (int a = 0; a < 2; ++a) {
+            const Real o = seg.org[a], d = seg.dir[a];
+            const Real e = (d == Real(0) || !(seg.t_max < kInf<Real>)) ? o : o + d * seg.t_max;
+            lo[a] = std::min(o, e);
+            hi[a] = std::max(o, e);
+        }
+        const Real wx = tile_.x1 - tile_.x0, wy = tile_.y1 - tile_.y0;
+        // shift +w: the segment moved by +w overlaps [b.lo, b.hi] iff lo + w <= b.hi
+        sx0 = hi[0] - wx >= b.lo.x ? -1 : 0;
+        sx1 = lo[0] + wx <= b.hi.x ? 1 : 0;
+        sy0 = hi[1] - wy >= b.lo.y ? -1 : 0;
+        sy1 = lo[1] + wy <= b.hi.y ? 1 : 0;
+        return sx0 != 0 || sx1 != 0 || sy0 != 0 || sy1 != 0;
     }
 
     static Real wrap(Real v, Real w) {

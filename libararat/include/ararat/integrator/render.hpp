@@ -111,7 +111,7 @@ public:
         const std::size_t px = view * std::size_t(w_) * std::size_t(h_) + std::size_t(y) * std::size_t(w_) + std::size_t(x);
         n_[px].fetch_add(1, std::memory_order_relaxed);
         for (std::size_t b = 0; b < nb_; ++b) {
-            const double v = double(t.total[b]) * scale[b];
+            const double v = double(t.total(b)) * scale[b];
             sum_[px * nb_ + b].fetch_add(std::llround(v * kScale), std::memory_order_relaxed);
             sum2_[px * nb_ + b].fetch_add(std::llround(v * v * kScale), std::memory_order_relaxed);
         }

@@ -14,23 +14,40 @@ namespace ararat {
 
 inline constexpr int kMaxTalliedOrders = 32;
 
-/// Contributions of one primary sample (all its branches), per band.
-struct SampleTally {
-    SpectralBundle total, uncollided, collided, multiple;
-    std::array<SpectralBundle, kMaxTalliedOrders> by_order;
-    int n_orders = 0;
-
-    SampleTally(std::size_t bands, int orders) : total(bands, 0.f), uncollided(bands, 0.f),
-        collided(bands, 0.f), multiple(bands, 0.f), n_orders(orders) {
-        for (int k = 0; k < n_orders; ++k) by_order[std::size_t(k)] = SpectralBundle(bands, 0.f);
+/// Contributions of one primary sample (all its branches), per band: quantities total,
+/// uncollided, collided, multiple, then orders 1..K, each N bands. Only the (4 + K) x N values
+/// in use are cleared (this is constructed once per camera path).
+class SampleTally {
+public:
+    SampleTally(std::size_t bands, int orders) : nb_(bands), n_orders_(orders) {
+        std::fill_n(v_, (4 + std::size_t(orders)) * bands, 0.f);
     }
     /// Adds light that reached the sensor after `order` scatterings (0: sky seen directly).
     void add(int order, bool by_ground, const SpectralBundle& c) {
-        total += c;
-        if (order == 1) (by_ground ? uncollided : collided) += c;
-        else if (order >= 2) multiple += c;
-        if (order >= 1 && order <= n_orders) by_order[std::size_t(order - 1)] += c;
+        add_to(0, c);
+        if (order == 1) add_to(by_ground ? 1 : 2, c);
+        else if (order >= 2) add_to(3, c);
+        if (order >= 1 && order <= n_orders_) add_to(3 + std::size_t(order), c);
     }
+    float total(std::size_t b) const { return v_[b]; }
+    float uncollided(std::size_t b) const { return v_[nb_ + b]; }
+    float collided(std::size_t b) const { return v_[2 * nb_ + b]; }
+    float multiple(std::size_t b) const { return v_[3 * nb_ + b]; }
+    /// order k = 1..K
+    float order(int k, std::size_t b) const { return v_[(3 + std::size_t(k)) * nb_ + b]; }
+    /// quantity q (0 total, 1 uncollided, 2 collided, 3 multiple, 3 + k order k)
+    float quantity(std::size_t q, std::size_t b) const { return v_[q * nb_ + b]; }
+    int orders() const { return n_orders_; }
+    std::size_t bands() const { return nb_; }
+
+private:
+    void add_to(std::size_t q, const SpectralBundle& c) {
+        float* d = v_ + q * nb_;
+        for (std::size_t b = 0; b < nb_; ++b) d[b] += c[b];
+    }
+    std::size_t nb_;
+    int n_orders_;
+    float v_[(4 + kMaxTalliedOrders) * kMaxBands];
 };
 
 /// Running statistics of every tallied quantity of one view, per band.
@@ -43,15 +60,9 @@ public:
 
     /// Adds one sample, each band scaled by scale[b] (e.g. pi / E_total for a BRF).
     void add(const SampleTally& t, const std::vector<double>& scale) {
-        for (std::size_t b = 0; b < bands_; ++b) {
-            const double s = scale[b];
-            stats_[0 * bands_ + b].add(double(t.total[b]) * s);
-            stats_[1 * bands_ + b].add(double(t.uncollided[b]) * s);
-            stats_[2 * bands_ + b].add(double(t.collided[b]) * s);
-            stats_[3 * bands_ + b].add(double(t.multiple[b]) * s);
-            for (int k = 0; k < orders_; ++k)
-                stats_[(4 + std::size_t(k)) * bands_ + b].add(double(t.by_order[std::size_t(k)][b]) * s);
-        }
+        const std::size_t nq = 4 + std::size_t(orders_);
+        for (std::size_t q = 0; q < nq; ++q)
+            for (std::size_t b = 0; b < bands_; ++b) stats_[q * bands_ + b].add(double(t.quantity(q, b)) * scale[b]);
     }
     /// Merges another accumulator (call in a fixed order for bitwise-reproducible results).
     void merge(const TallyStats& o) {

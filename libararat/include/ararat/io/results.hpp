@@ -29,6 +29,8 @@ struct ViewResult {
 struct RunStats {
     std::uint64_t rays_traced = 0, shadow_rays = 0, camera_paths = 0, depth_limited = 0;
     double seconds = 0, build_seconds = 0;
+    double trace_seconds = 0;      ///< wall time of the render loops alone
+    double trace_cpu_seconds = 0;  ///< process CPU time of the render loops (all threads)
     int threads = 1;
     std::uint64_t scene_primitives = 0, stored_primitives = 0, memory_bytes = 0;
 };
@@ -57,6 +59,10 @@ struct RunOptions {
     int threads = 0;                         ///< 0: all cores
     std::function<void(double)> progress;    ///< fraction done, from worker threads
     std::function<void(const std::string&)> warn;  ///< one line per warning
+    /// Non-empty: record the render's geometry queries (first 2 million of each kind) into
+    /// DIR/rays_render_closest.bin and DIR/rays_render_shadow.bin (CBRAYS1, file coordinates)
+    /// for `ararat bench --load-rays DIR`; forces one thread.
+    std::string dump_rays_dir;
 };
 
 /// Loads the scene, runs the job and writes its outputs (output.json, output.image).
