@@ -14,7 +14,8 @@ using namespace ararat::io;
 using reader_test::TempDir;
 
 namespace {
-const std::string kShared = std::string(ARARAT_SOURCE_DIR) + "/../shared/data";
+// copies of the shared real-world files, kept in the repository (data/legacy/README.md)
+const std::string kShared = std::string(ARARAT_SOURCE_DIR) + "/data/legacy";
 const MaterialDesc& mat(const SceneDescription& d, const char* name) {
     const std::uint32_t k = find_material(d, name);
     REQUIRE(k != kNone);
