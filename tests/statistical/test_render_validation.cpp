@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "ararat/core/error.hpp"
+#include "ararat/core/rng.hpp"
 #include "ararat/core/vec.hpp"
 #include "ararat/io/job.hpp"
 #include "ararat/io/results.hpp"
@@ -376,3 +377,50 @@ TEST_CASE("brf sensor images: one BRF map per view; a meshed plane's map is rho 
     CHECK(im1.pixels == im.pixels);
 }
 #endif
+
+TEST_CASE("solar disc: jittered shadow rays give rho (1 + cos alpha) / 2 on a plane", "[render]") {
+    // Directions uniform over a cone of half-angle alpha about the sun: the mean of cos(theta')
+    // is cos(theta_sun) (1 + cos alpha) / 2, so BRF = rho (1 + cos alpha) / 2 in every view.
+    Scratch s;
+    s.write("m.matlib", "srm soil 0.5\n");
+    s.write("scene.obj", "v 0 0 1\nv 0 0 0\nusemtl soil\nplane -2 -1\n");
+    const double alpha = 10.0;
+    const auto r = s.run(kBrfJob, {"sun.half_angle_deg=10", "sampling.rays_per_view=20000",
+                                   "sensor.view_zenith_deg=[0, 45]"});
+    const double expect = 0.5 * (1 + std::cos(radians(alpha))) / 2;
+    for (const auto& v : r.views) {
+        INFO("view " << v.zenith_deg << " brf " << v.brf.value[0] << " +- " << v.brf.stderr[0] << " expect " << expect);
+        CHECK(v.brf.stderr[0] > 0);
+        CHECK(std::abs(v.brf.value[0] - expect) < 4 * v.brf.stderr[0]);
+        CHECK(std::abs(v.brf.value[0] - 0.5) > 4 * v.brf.stderr[0]);  // distinguishable from a point sun
+    }
+}
+
+TEST_CASE("white furnace through the real hierarchy: periodic disc canopy, albedo 1 and HDRF 1", "[render]") {
+    Scratch s;
+    s.write("m.matlib", "srm soil 1.0\nsrm leaf leaf.dat\n");
+    s.write("leaf.dat", "400 0.5 0.5\n900 0.5 0.5\n");  // rho + tau = 1
+    std::ostringstream o;
+    o.precision(9);
+    o << "v 0 0 1\nv 0 0 0\nusemtl soil\nplane -2 -1\nusemtl leaf\n";
+    RngStream rng(99, 0, 0, 0);
+    for (int i = 0; i < 2000; ++i) {  // LAI ~ 2000 * pi 0.05^2 / 9 = 1.7 over a 3 x 3 m tile
+        o << "v " << 3 * rng.next_double() << ' ' << 3 * rng.next_double() << ' ' << 0.1 + rng.next_double()
+          << "\nv " << rng.next_double() - 0.5 << ' ' << rng.next_double() - 0.5 << ' ' << rng.next_double() + 0.01
+          << "\ndisc -2 -1 0.05\n";
+    }
+    s.write("scene.obj", o.str());
+    const std::vector<std::string> common{"scene.periodic=true", "scene.tile=[0, 0, 3, 3]", "sensor.target=[0, 0, 3, 3]",
+                                          "sampling.rays_per_view=8000"};
+    auto with = [&](std::vector<std::string> e) {
+        e.insert(e.end(), common.begin(), common.end());
+        return e;
+    };
+    const auto a = s.run(kBrfJob, with({"sensor.type=albedo"}));
+    INFO("albedo " << a.albedo->value[0] << " +- " << a.albedo->stderr[0]);
+    CHECK(std::abs(a.albedo->value[0] - 1.0) < 4 * a.albedo->stderr[0]);
+    CHECK(a.views[0].multiple.value[0] > 0.1);
+    CHECK(a.stats.depth_limited == 0);
+    const auto h = s.run(kBrfJob, with({"sun.irradiance=0", "sky.radiance=2.0", "sensor.view_zenith_deg=[0, 70]"}));
+    for (const auto& v : h.views) CHECK(v.brf.value[0] == Approx(1.0).epsilon(1e-5));  // zero-variance: exact
+}
