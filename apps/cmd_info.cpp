@@ -1,5 +1,6 @@
 // `ararat info SCENE [--json] [--materials LIB]...`: counts, bounds, areas by material and memory
 // of a scene file, as read by the extended-Wavefront reader.
+#include <cmath>
 #include <cstdio>
 #include <iomanip>
 #include <iostream>
@@ -12,6 +13,7 @@
 
 #include "ararat/io/scene_reader.hpp"
 #include "ararat/io/scene_stats.hpp"
+#include "ararat/scene/build_geometry.hpp"
 #include "commands.hpp"
 
 namespace ararat::cli {
@@ -44,6 +46,19 @@ int run_info(const InfoOptions& o, const GlobalOptions& g) {
     const io::SceneDescription d = io::read_scene(o.scene, ro);
     const io::SceneStats s = io::compute_scene_stats(d);
     const std::uint64_t prims = s.stored.total();
+    // The traced scene as `render` builds it: memory held (primitives + hierarchies), and the
+    // one-sided area of finite primitives per unit area of their xy bounds (an LAI for canopies).
+    std::uint64_t traced_bytes = 0;
+    bool traced = false;
+    if (d.dems.empty()) {
+        const SceneGeometry geom = build_scene_geometry(d);
+        traced_bytes = geom.memory_bytes();
+        traced = true;
+    }
+    double finite_area = 0;
+    for (const auto& m : s.materials) finite_area += std::isfinite(m.area) ? m.area : 0.0;
+    const double ground = s.bounds.empty() ? 0.0 : (s.bounds.hi.x - s.bounds.lo.x) * (s.bounds.hi.y - s.bounds.lo.y);
+    const double area_index = ground > 0 ? finite_area / ground : 0.0;
     if (o.json) {
         nlohmann::json j;
         j["scene"] = o.scene;
@@ -71,6 +86,8 @@ int run_info(const InfoOptions& o, const GlobalOptions& g) {
                             {"area", m.area}});
         j["materials"] = mats;
         j["memory_bytes"] = s.memory_bytes;
+        if (traced) j["traced_memory_bytes"] = traced_bytes;
+        j["area_index"] = area_index;
         j["memory_bytes_per_primitive"] = prims ? double(s.memory_bytes) / double(prims) : 0.0;
         j["notes"] = s.notes;
         j["warnings"] = d.warnings;
@@ -117,9 +134,14 @@ int run_info(const InfoOptions& o, const GlobalOptions& g) {
             << std::setw(10) << m.primitives << std::setw(16) << m.area
             << (m.defined ? "" : "  (undefined)") << "\n";
     out << "  total area " << s.total_area << "\n";
-    out << "memory     " << s.memory_bytes << " bytes";
+    out << "area index " << area_index << " (one-sided area of finite primitives / xy bounds area)\n";
+    out << "memory     " << s.memory_bytes << " bytes read";
     if (prims)
         out << " (" << double(s.memory_bytes) / double(prims) << " bytes per stored primitive)";
+    if (traced) {
+        out << "; traced scene " << traced_bytes << " bytes";
+        if (prims) out << " (" << double(traced_bytes) / double(prims) << " per primitive, hierarchy included)";
+    }
     out << "\n";
     for (const auto& n : s.notes) out << "note: " << n << "\n";
     std::cout << out.str();
