@@ -1,9 +1,6 @@
 #pragma once
 // Poisson canopies traced through the real hierarchy (SceneGeometry), periodic, and the
 // "realized" turbid-medium quantities of the exact leaf normals drawn (VALIDATION.md §2-3).
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-
 #include <cmath>
 #include <vector>
 
@@ -11,6 +8,7 @@
 #include "ararat/integrator/render.hpp"
 #include "ararat/scene/build_geometry.hpp"
 #include "ararat/scene/synthetic.hpp"
+#include "ararat/tools/parallel_tbb.hpp"
 
 namespace ararat::test {
 
@@ -24,11 +22,7 @@ struct TracedScene {
     Bbox3<Real> finite_bounds() const { return g.finite_bounds(); }
 };
 
-inline void tbb_for(std::size_t n, const std::function<void(std::size_t)>& body) {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1), [&](const tbb::blocked_range<std::size_t>& r) {
-        for (std::size_t i = r.begin(); i != r.end(); ++i) body(i);
-    });
-}
+inline void tbb_for(std::size_t n, const std::function<void(std::size_t)>& body) { tbb_parallel_for(n, body); }
 
 /// A periodic Poisson canopy with its leaf normals kept for the realized G and Gamma.
 struct Canopy {

@@ -1,6 +1,5 @@
 // run_job: job -> scene -> materials, bands, illumination, sensor -> render -> results.
 #include <tbb/global_control.h>
-#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
@@ -19,6 +18,7 @@
 #include "ararat/integrator/render.hpp"
 #include "ararat/io/results.hpp"
 #include "ararat/io/scene_reader.hpp"
+#include "ararat/tools/parallel_tbb.hpp"
 #include "ray_recorder.hpp"
 #include "scene_adapter.hpp"
 #include "spectra_files.hpp"
@@ -102,16 +102,6 @@ MaterialTable make_materials(const SceneDescription& d, const WavebandSet& bands
     return table;
 }
 
-ParallelFor tbb_for() {
-    return [](std::size_t n, const std::function<void(std::size_t)>& body) {
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1),
-                          [&](const tbb::blocked_range<std::size_t>& r) {
-                              for (std::size_t i = r.begin(); i != r.end(); ++i) body(i);
-                          },
-                          tbb::simple_partitioner());
-    };
-}
-
 Estimate estimate(const TallyStats& s, const RunningStat& (TallyStats::*f)(std::size_t) const) {
     Estimate e;
     for (std::size_t b = 0; b < s.bands(); ++b) {
@@ -186,7 +176,7 @@ void render(const G& geom, const JobSpec& job, const MaterialTable& mats, const 
                                                         : 10;
     const PathTracer<G> tracer(geom, mats, sun, is, sky.enabled(), sky_map);
     const SpectralSetup spec{&bands, &sun, &sky, sky_map};
-    const ParallelFor pfor = tbb_for();
+    const ParallelFor pfor = tbb_parallel_for;
     RenderCounts counts;
     const std::uint64_t seed = job.sampling.seed;
     if (job.sensor.type == "brf") {
