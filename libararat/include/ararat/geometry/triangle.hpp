@@ -56,17 +56,38 @@ struct Triangle {
         return b.extend(v1).extend(v2);
     }
 
-    bool intersect(const Ray& r, PrimHit& hit) const {
-        // 1. Permute so that the largest direction component is z; swap x and y when dir.z < 0 to
-        //    keep the winding (Woop et al. §3).
-        const Vec3r ad = abs(r.dir);
-        const int kz = max_dimension(ad);
-        if (!(ad[kz] > 0)) return false;  // zero or NaN direction
-        int kx = kz + 1 == 3 ? 0 : kz + 1;
-        int ky = kx + 1 == 3 ? 0 : kx + 1;
-        if (r.dir[kz] < 0) std::swap(kx, ky);
-        // 2. Shear constants: the ray becomes the +z axis through the origin.
-        const Real sx = r.dir[kx] / r.dir[kz], sy = r.dir[ky] / r.dir[kz], sz = Real(1) / r.dir[kz];
+    /// Per-ray constants of the watertight test (Woop et al. 2013 §3: axis permutation and
+    /// shear), computed once per ray and shared by every triangle the ray is tested against.
+    /// valid == false for a zero or NaN direction (every triangle then misses).
+    struct RayShear {
+        int kx = 0, ky = 1, kz = 2;
+        Real sx = 0, sy = 0, sz = 0;
+        bool valid = false;
+        explicit RayShear(const Ray& r) {
+            // Permute so that the largest direction component is z; swap x and y when
+            // dir.z < 0 to keep the winding.
+            const Vec3r ad = abs(r.dir);
+            kz = max_dimension(ad);
+            if (!(ad[kz] > 0)) return;  // zero or NaN direction
+            kx = kz + 1 == 3 ? 0 : kz + 1;
+            ky = kx + 1 == 3 ? 0 : kx + 1;
+            if (r.dir[kz] < 0) std::swap(kx, ky);
+            // Shear constants: the ray becomes the +z axis through the origin.
+            sx = r.dir[kx] / r.dir[kz];
+            sy = r.dir[ky] / r.dir[kz];
+            sz = Real(1) / r.dir[kz];
+            valid = true;
+        }
+    };
+
+    bool intersect(const Ray& r, PrimHit& hit) const { return intersect(r, RayShear(r), hit); }
+
+    /// The same test with the per-ray constants of r precomputed (bit-identical results).
+    bool intersect(const Ray& r, const RayShear& rs, PrimHit& hit) const {
+        // 1-2. Permutation and shear: see RayShear.
+        if (!rs.valid) return false;
+        const int kx = rs.kx, ky = rs.ky, kz = rs.kz;
+        const Real sx = rs.sx, sy = rs.sy, sz = rs.sz;
         const Vec3r a = v0 - r.org, b = v1 - r.org, c = v2 - r.org;
         const Real ax = a[kx] - sx * a[kz], ay = a[ky] - sy * a[kz];
         const Real bx = b[kx] - sx * b[kz], by = b[ky] - sy * b[kz];
@@ -113,6 +134,10 @@ struct Triangle {
     bool occluded(const Ray& r) const {
         PrimHit h;
         return intersect(r, h);
+    }
+    bool occluded(const Ray& r, const RayShear& rs) const {
+        PrimHit h;
+        return intersect(r, rs, h);
     }
 
     /// |(v1 - v0) x (v2 - v0)| / 2 in double.

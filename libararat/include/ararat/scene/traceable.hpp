@@ -203,14 +203,26 @@ public:
     }
 
 private:
+    /// The triangle test's per-ray constants, once per ray and prototype level (skipped, i.e.
+    /// invalid, when the prototype holds no triangles).
+    static Triangle::RayShear shear_for(const Prototype& pr, const Ray& ray) {
+        return pr.primitives.count(PrimType::triangle) != 0 ? Triangle::RayShear(ray)
+                                                            : Triangle::RayShear(Ray{Vec3r(0), Vec3r(0)});
+    }
+
     template <int D>
     bool intersect_in(std::uint32_t p, Ray& ray, TraceHit& hit, std::uint32_t* chain) const {
         const Prototype& pr = protos_[p];
         const auto np = std::uint32_t(pr.primitives.size());
+        const Triangle::RayShear rs = shear_for(pr, ray);
         return pr.bvh.intersect(ray, [&](std::uint32_t i, Ray& r) -> bool {
             if (i < np) {
                 PrimHit h;
-                if (!pr.primitives.intersect(pr.primitives.ref(i), r, h)) return false;
+                const PrimRef ref = pr.primitives.ref(i);
+                const bool found = ref.type() == PrimType::triangle
+                                       ? pr.primitives.triangles()[ref.index()].intersect(r, rs, h)
+                                       : pr.primitives.intersect(ref, r, h);
+                if (!found) return false;
                 r.t_max = h.t;
                 hit.prim_hit = h;
                 hit.prim = i;
@@ -236,8 +248,14 @@ private:
     bool occluded_in(std::uint32_t p, const Ray& ray) const {
         const Prototype& pr = protos_[p];
         const auto np = std::uint32_t(pr.primitives.size());
+        const Triangle::RayShear rs = shear_for(pr, ray);
         return pr.bvh.occluded(ray, [&](std::uint32_t i, const Ray& r) -> bool {
-            if (i < np) return pr.primitives.occluded(pr.primitives.ref(i), r);
+            if (i < np) {
+                const PrimRef ref = pr.primitives.ref(i);
+                return ref.type() == PrimType::triangle
+                           ? pr.primitives.triangles()[ref.index()].occluded(r, rs)
+                           : pr.primitives.occluded(ref, r);
+            }
             if constexpr (D < kMaxInstanceDepth) {
                 const accel::Instance& inst = pr.instances[i - np];
                 return occluded_in<D + 1>(inst.prototype, accel::to_local(inst, r));
