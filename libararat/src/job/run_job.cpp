@@ -34,19 +34,7 @@ Tabulated spectrum(const SpectrumSpec& s) {
 /// Materials of the scene, in the scene's index order. Used materials must be defined and
 /// supported; unused ones become black placeholders.
 MaterialTable make_materials(const SceneDescription& d, const WavebandSet& bands) {
-    std::vector<char> used(d.materials.size(), 0);
-    std::vector<SourceLoc> first_use(d.materials.size());
-    auto mark = [&](const PrimTag& t, SourceLoc l = {}) {
-        if (t.material < used.size() && !used[t.material]) { used[t.material] = 1; first_use[t.material] = l; }
-    };
-    for (const auto& p : d.triangles) mark(p.tag);
-    for (const auto& p : d.discs) mark(p.tag);
-    for (const auto& p : d.spheres) mark(p.tag);
-    for (const auto& p : d.cylinders) mark(p.tag);
-    for (const auto& p : d.ellipsoids) mark(p.tag);
-    for (const auto& p : d.spheroids) mark(p.tag);
-    for (const auto& p : d.planes) mark(p.tag);
-    for (const auto& p : d.dems) mark(p.tag, p.loc);
+    const std::vector<char> used = materials_used_by_primitives(d);
     MaterialTable table(bands);
     for (std::uint32_t i = 0; i < d.materials.size(); ++i) {
         const MaterialDesc& m = d.materials[i];

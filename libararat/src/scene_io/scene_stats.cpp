@@ -10,64 +10,10 @@
 #include <vector>
 
 #include "ararat/core/math.hpp"
+#include "ararat/geometry/elliptic.hpp"
 
 namespace ararat::io {
 namespace {
-
-// ---- Carlson's symmetric elliptic integrals by duplication (Carlson 1995, Numer. Algorithms
-// 10:13-26; DLMF 19.36). Tolerances give a relative error far below 1e-14.
-double carlson_rf(double x, double y, double z) {
-    for (int it = 0; it < 100; ++it) {
-        const double sx = std::sqrt(x), sy = std::sqrt(y), sz = std::sqrt(z);
-        const double lam = sx * (sy + sz) + sy * sz;
-        x = 0.25 * (x + lam);
-        y = 0.25 * (y + lam);
-        z = 0.25 * (z + lam);
-        const double a = (x + y + z) / 3.0;
-        const double dx = (a - x) / a, dy = (a - y) / a, dz = (a - z) / a;
-        if (std::max({std::abs(dx), std::abs(dy), std::abs(dz)}) < 1e-4) {
-            const double e2 = dx * dy - dz * dz, e3 = dx * dy * dz;
-            return (1.0 + (e2 / 24.0 - 0.1 - 3.0 / 44.0 * e3) * e2 + e3 / 14.0) / std::sqrt(a);
-        }
-    }
-    return std::numeric_limits<double>::quiet_NaN();
-}
-
-double carlson_rd(double x, double y, double z) {
-    double sum = 0.0, fac = 1.0;
-    for (int it = 0; it < 100; ++it) {
-        const double sx = std::sqrt(x), sy = std::sqrt(y), sz = std::sqrt(z);
-        const double lam = sx * (sy + sz) + sy * sz;
-        sum += fac / (sz * (z + lam));
-        fac *= 0.25;
-        x = 0.25 * (x + lam);
-        y = 0.25 * (y + lam);
-        z = 0.25 * (z + lam);
-        const double a = 0.2 * (x + y + 3.0 * z);
-        const double dx = (a - x) / a, dy = (a - y) / a, dz = (a - z) / a;
-        if (std::max({std::abs(dx), std::abs(dy), std::abs(dz)}) < 1e-4) {
-            const double ea = dx * dy, eb = dz * dz, ec = ea - eb, ed = ea - 6.0 * eb,
-                         ee = ed + ec + ec;
-            const double c1 = 3.0 / 14.0, c2 = 1.0 / 6.0, c3 = 9.0 / 22.0, c4 = 3.0 / 26.0;
-            const double c5 = 0.25 * c3, c6 = 1.5 * c4;
-            return 3.0 * sum + fac *
-                                   (1.0 + ed * (-c1 + c5 * ed - c6 * dz * ee) +
-                                    dz * (c2 * ee + dz * (-c3 * ec + dz * c4 * ea))) /
-                                   (a * std::sqrt(a));
-        }
-    }
-    return std::numeric_limits<double>::quiet_NaN();
-}
-
-/// R_G(x, y, z) = [z R_F - (x-z)(y-z) R_D / 3 + sqrt(xy/z)] / 2 (DLMF 19.21.10), with z the
-/// middle value so that (x-z)(y-z) <= 0 (no cancellation).
-double carlson_rg(double x, double y, double z) {
-    double v[3] = {x, y, z};
-    std::sort(v, v + 3);
-    const double a = v[0], b = v[2], m = v[1];
-    return 0.5 * (m * carlson_rf(a, b, m) - (a - m) * (b - m) * carlson_rd(a, b, m) / 3.0 +
-                  std::sqrt(a * b / m));
-}
 
 /// Eigenvalues of a symmetric 3x3 matrix (cyclic Jacobi).
 std::array<double, 3> sym_eigenvalues(std::array<double, 9> a) {
@@ -512,7 +458,7 @@ std::size_t str_bytes(const std::string& s) { return s.capacity() > 15 ? s.capac
 
 double ellipsoid_area(double a, double b, double c) {
     if (!(a > 0 && b > 0 && c > 0)) return 0.0;
-    return 4.0 * kPi * a * b * c * carlson_rg(1.0 / (a * a), 1.0 / (b * b), 1.0 / (c * c));
+    return detail::ellipsoid_area(a, b, c);  // Carlson R_G (geometry/elliptic.hpp)
 }
 
 const char* material_kind_name(MaterialDesc::Kind k) {

@@ -766,7 +766,7 @@ SceneDescription parse_scene_text(std::string_view text, const std::string& disp
     return p.finish();
 }
 
-void check_surface_materials(const SceneDescription& d) {
+std::vector<char> materials_used_by_primitives(const SceneDescription& d) {
     const std::size_t nm = d.materials.size();
     std::vector<char> used(nm, 0);
     auto mark = [&](const PrimTag& t) {
@@ -780,6 +780,12 @@ void check_surface_materials(const SceneDescription& d) {
     for (const auto& p : d.spheroids) mark(p.tag);
     for (const auto& p : d.planes) mark(p.tag);
     for (const auto& p : d.dems) mark(p.tag);
+    return used;
+}
+
+void check_surface_materials(const SceneDescription& d) {
+    const std::size_t nm = d.materials.size();
+    std::vector<char> used = materials_used_by_primitives(d);
     auto where = [&](const MaterialDesc& m) {
         const std::string loc = m.loc.file < d.files.size() ? d.files[m.loc.file] : std::string();
         return loc;

@@ -98,6 +98,10 @@ void parse_material_library_text(std::string_view text, const std::string& displ
 /// the material's definition line. Called by read_scene when require_materials is set.
 void check_surface_materials(const SceneDescription& scene);
 
+/// One flag per entry of scene.materials: 1 if some primitive (or DEM) uses it directly
+/// (not through mix components or matmap entries).
+std::vector<char> materials_used_by_primitives(const SceneDescription& scene);
+
 /// Index of the material called `name`, or kNone.
 std::uint32_t find_material(const SceneDescription& scene, std::string_view name);
 /// Index of the first group called `name`, or kNone.
