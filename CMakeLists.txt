@@ -18,6 +18,37 @@ option(ARARAT_FUZZ         "Build libFuzzer targets (needs clang)" OFF)
 option(ARARAT_TRACE_DOUBLE "Trace in double precision (Real = double)" OFF)
 
 set(ARARAT_WARNINGS -Wall -Wextra -Wpedantic -Wshadow=local -Wno-unused-parameter)
+
+# GCC 12.2 (Debian bookworm) miscompiles a vectorised double -> float -> double round trip: once
+# the SLP vectoriser has turned both conversions into vector ones, match.pd folds
+# (vector double)(vector float)x back to x, so code that rounds a Vec3d to Vec3r and widens it
+# again in the same function sees the unrounded x, y (a Ray built from doubles and intersected in
+# the same function had t off by ~1e-5 relative). Scalar conversions and clang are not affected.
+# Probe the compiler and switch the SLP vectoriser off where it folds (tests/unit/
+# test_geometry_robust.cpp keeps guards for both patterns).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  include(CheckCXXSourceRuns)
+  set(CMAKE_REQUIRED_FLAGS "-O2")
+  check_cxx_source_runs([=[
+    struct F2 { float x, y; };
+    struct D2 { double x, y; };
+    __attribute__((noinline)) void f(const D2& o, F2& s, D2& out) {
+      const float a = float(o.x), b = float(o.y);
+      s.x = a; s.y = b;
+      out.x = double(a) * 2.0; out.y = double(b) * 2.0;
+    }
+    int main() {
+      volatile double x = 0.1, y = 0.2;
+      const D2 o{x, y}; F2 s; D2 out;
+      f(o, s, out);
+      return (out.x == double(float(0.1)) * 2.0 && out.y == double(float(0.2)) * 2.0) ? 0 : 1;
+    }]=] ARARAT_CXX_VECTOR_ROUNDING_OK)
+  unset(CMAKE_REQUIRED_FLAGS)
+  if(NOT ARARAT_CXX_VECTOR_ROUNDING_OK)
+    message(STATUS "GCC folds vector double->float->double round trips: adding -fno-tree-slp-vectorize")
+    add_compile_options(-fno-tree-slp-vectorize)
+  endif()
+endif()
 if(ARARAT_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)

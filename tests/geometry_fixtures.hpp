@@ -155,11 +155,12 @@ inline LD plane_side(const Vec3L& x, const Vec3L& c, const Vec3L& n) {
     return dot(x - c, n) / std::sqrt(dot(n, n));
 }
 
-/// A Ray (Real) from double origin and direction, built out of line. Tests that build a ray
-/// from doubles and trace it in the same function saw GCC 12.2 -O2/-O3 (SLP vectorizer) use
-/// the unrounded double x, y of the origin in the inlined double-precision primitive code while
-/// the stored float values were rounded (fixed by -fno-tree-slp-vectorize or by this barrier).
-/// Renderer rays come from memory (camera, integrator), like these.
+/// A Ray (Real) from double origin and direction, built out of line. Tests that built a ray
+/// from doubles and traced it in the same function saw GCC 12.2 -O2/-O3 use the unrounded double
+/// x, y of the origin: a GCC bug (its SLP vectoriser turns the double -> float -> double round
+/// trip into vector conversions, which match.pd then folds to the identity), worked around
+/// project-wide by the -fno-tree-slp-vectorize probe in the top-level CMakeLists.txt and guarded
+/// by two tests in test_geometry_robust.cpp.
 [[gnu::noinline]] inline Ray make_ray(const Vec3d& o, const Vec3d& d, double t_min = 0,
                                       double t_max = kInf<double>) {
     return Ray{Vec3r(o), Vec3r(d), Real(t_min), Real(t_max)};

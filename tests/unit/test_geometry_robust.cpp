@@ -15,6 +15,7 @@
 #include "ararat/geometry/spheroid.hpp"
 #include "ararat/geometry/surface.hpp"
 #include "ararat/geometry/triangle.hpp"
+#include "ararat/sensors/brf_sensor.hpp"
 #include "catch.hpp"
 #include "geometry_fixtures.hpp"
 
@@ -455,4 +456,79 @@ TEST_CASE("primitives 1e3 m from the origin: t matches long-double references", 
     run(el, "ellipsoid");
     run(sd, "spheroid");
     run(cy, "capped cylinder");
+}
+
+namespace {
+
+// GCC 12.2 regression guards (see the probe in the top-level CMakeLists.txt): with the SLP
+// vectoriser on, GCC 12 folds a vectorised double -> float -> double round trip,
+// (v2df)(v2sf)x, back to x, so code that rounds a Vec3d to Vec3r and widens it again in the
+// same function sees the unrounded double x, y (z, left scalar, is right). A Ray built from
+// doubles and intersected in the same function then had t off by ~1e-5 relative.
+[[gnu::noinline]] Vec3d rounding_of(const Vec3d& v, Vec3r& stored) {
+    const Vec3r r(v);
+    stored = r;
+    return Vec3d(r) - v;
+}
+
+struct InlineHit {
+    bool hit = false;
+    PrimHit h;
+    Vec3r p;
+};
+// The integrator's pattern (brf_primary_ray straight into intersect and surface); the same ray
+// through a non-inlined copy is the reference, and both must agree bit for bit.
+[[gnu::noinline]] InlineHit built_in_place(const Sphere& s, const TargetArea& t, const Vec3d& w, double u1,
+                                           double u2) {
+    InlineHit out;
+    const Ray r = brf_primary_ray(t, w, u1, u2);
+    out.hit = s.intersect(r, out.h);
+    if (out.hit) out.p = s.surface(r, out.h).p;
+    return out;
+}
+[[gnu::noinline]] Ray copied(const Ray& r) { return r; }
+[[gnu::noinline]] InlineHit built_out_of_line(const Sphere& s, const TargetArea& t, const Vec3d& w, double u1,
+                                              double u2) {
+    InlineHit out;
+    const Ray r = copied(brf_primary_ray(t, w, u1, u2));
+    out.hit = s.intersect(r, out.h);
+    if (out.hit) out.p = s.surface(r, out.h).p;
+    return out;
+}
+
+}  // namespace
+
+TEST_CASE("rounding a Vec3d to Real and widening it again keeps the rounding (GCC 12 SLP fold)",
+          "[geometry][robust]") {
+    volatile double x = 0.1, y = 0.2, z = 0.3;  // no constant propagation into rounding_of
+    const Vec3d v{x, y, z};
+    Vec3r stored;
+    const Vec3d e = rounding_of(v, stored);
+    for (std::size_t i = 0; i < 3; ++i) {
+        INFO("axis " << i);
+        CHECK(e[i] == double(Real(v[i])) - v[i]);
+        CHECK(double(stored[i]) - v[i] == e[i]);
+    }
+}
+
+TEST_CASE("a ray built from doubles and traced in the same function uses its rounded origin",
+          "[geometry][robust]") {
+    const Sphere s{{0.5f, 0.5f, 0.3f}, 0.25f};
+    const TargetArea t{0, 0, 1, 1, 0, 1};
+    const Vec3d w = direction_from_angles(radians(30), radians(40));
+    int hits = 0, differ = 0;
+    for (int i = 0; i < 2000; ++i) {
+        const double u1 = (i % 47) / 47.0 + 1e-4, u2 = (i / 47) / 43.0 + 1e-4;
+        const InlineHit a = built_in_place(s, t, w, u1, u2), b = built_out_of_line(s, t, w, u1, u2);
+        if (a.hit != b.hit) {
+            ++differ;
+            continue;
+        }
+        if (!a.hit) continue;
+        ++hits;
+        if (a.h.t != b.h.t || a.h.b0 != b.h.b0 || !(a.p == b.p)) ++differ;
+    }
+    INFO(differ << " of " << hits << " hits differ");
+    CHECK(hits > 100);
+    CHECK(differ == 0);
 }
