@@ -424,3 +424,91 @@ TEST_CASE("white furnace through the real hierarchy: periodic disc canopy, albed
     const auto h = s.run(kBrfJob, with({"sun.irradiance=0", "sky.radiance=2.0", "sensor.view_zenith_deg=[0, 70]"}));
     for (const auto& v : h.views) CHECK(v.brf.value[0] == Approx(1.0).epsilon(1e-5));  // zero-variance: exact
 }
+
+TEST_CASE("transparent surfaces block neither view nor sun; mix = weighted bi-Lambertian", "[render]") {
+    Scratch s;
+    s.write("m.matlib", "srm dark 0.1\nsrm bright 0.7\nmix blend dark 0.25 bright 0.75\ntransparent glass\n");
+    // a transparent sphere and disc above a plane of the mixture: BRF = 0.25*0.1 + 0.75*0.7
+    s.write("scene.obj", "v 0 0 1\nv 0 0 0\nusemtl blend\nplane -2 -1\nusemtl glass\nv 0 0 2\nsph -1 1.5\n"
+                         "v 1 1 0.5\nv 0.3 0.2 1\ndisc -2 -1 2\n");
+    const auto r = s.run(kBrfJob);
+    for (const auto& v : r.views) {
+        INFO("view " << v.zenith_deg << "/" << v.azimuth_deg);
+        CHECK(v.brf.value[0] == Approx(0.25 * 0.1 + 0.75 * 0.7).epsilon(1e-5));
+        CHECK(v.single_uncollided.value[0] == Approx(v.brf.value[0]).epsilon(1e-6));
+    }
+}
+
+TEST_CASE("branching ratio m = 3 estimates the same BRF as path tracing", "[render]") {
+    Scratch s;
+    s.write("m.matlib", "srm soil 0.3\nsrm leaf leaf.dat\n");
+    s.write("leaf.dat", "400 0.45 0.4\n900 0.45 0.4\n");
+    std::ostringstream o;
+    o.precision(9);
+    o << "v 0 0 1\nv 0 0 0\nusemtl soil\nplane -2 -1\nusemtl leaf\n";
+    RngStream rng(5, 0, 0, 0);
+    for (int i = 0; i < 1500; ++i)
+        o << "v " << 3 * rng.next_double() << ' ' << 3 * rng.next_double() << ' ' << 0.1 + rng.next_double()
+          << "\nv " << rng.next_double() - 0.5 << ' ' << rng.next_double() - 0.5 << ' ' << rng.next_double() + 0.01
+          << "\ndisc -2 -1 0.06\n";
+    s.write("scene.obj", o.str());
+    const std::vector<std::string> common{"scene.periodic=true", "scene.tile=[0, 0, 3, 3]",
+                                          "sensor.target=[0, 0, 3, 3]", "sampling.max_order=3",
+                                          "sensor.view_zenith_deg=[0, 50]", "sensor.view_azimuth_deg=[20]",
+                                          "spectral.bands_nm=[860]"};
+    auto with = [&](std::vector<std::string> e) {
+        e.insert(e.end(), common.begin(), common.end());
+        return e;
+    };
+    const auto one = s.run(kBrfJob, with({"sampling.branching=1", "sampling.rays_per_view=20000"}));
+    const auto three = s.run(kBrfJob, with({"sampling.branching=3", "sampling.rays_per_view=4000"}));
+    for (std::size_t v = 0; v < one.views.size(); ++v) {
+        const double a = one.views[v].brf.value[0], b = three.views[v].brf.value[0];
+        const double se = std::hypot(one.views[v].brf.stderr[0], three.views[v].brf.stderr[0]);
+        INFO("view " << v << " m=1 " << a << " m=3 " << b << " se " << se);
+        CHECK(std::abs(a - b) < 4 * se);
+        CHECK(three.views[v].multiple.value[0] > 0);
+        // every order 1..3 tallied, nothing beyond
+        REQUIRE(three.views[v].by_order.size() == 3);
+        double sum = 0;
+        for (const auto& e : three.views[v].by_order) sum += e.value[0];
+        CHECK(sum == Approx(b).epsilon(1e-6));  // per-sample sums in float
+    }
+}
+
+TEST_CASE("target_rel_error adds rays until every BRF's SE / value is below it", "[render]") {
+    Scratch s;
+    s.write("m.matlib", "srm black 0\n");
+    s.write("scene.obj", "usemtl black\nv 0 0 2\nsph -1 1.5\n");
+    const char* job = R"([scene]
+objects = "scene.obj"
+materials = "m.matlib"
+[spectral]
+bands_nm = [550]
+[sun]
+irradiance = 0.0
+[sky]
+radiance = 1.0
+[sensor]
+type = "brf"
+view_zenith_deg = [0, 40]
+target = [-4, -4, 4, 4]
+reference_z = 2.0
+[sampling]
+rays_per_view = 1000
+target_rel_error = 0.004
+)";
+    const auto r = s.run(job);
+    for (const auto& v : r.views) {
+        INFO("rays " << v.rays << " rel " << v.brf.stderr[0] / v.brf.value[0]);
+        CHECK(v.rays > 1000);
+        CHECK(v.rays % 1000 == 0);
+        CHECK(v.brf.stderr[0] / v.brf.value[0] <= 0.004);
+    }
+    CHECK(r.warnings.empty());
+    // a cap below what is needed: stops there and says so
+    const auto capped = s.run(job, {"sampling.max_rays_per_view=3000"});
+    CHECK(capped.views[0].rays == 3000);
+    REQUIRE(!capped.warnings.empty());
+    CHECK(capped.warnings.back().find("not reached") != std::string::npos);
+}
