@@ -6,6 +6,7 @@
 #include <tbb/parallel_invoke.h>
 
 #include <cstring>
+#include <span>
 #include <vector>
 
 #include "test_accel_util.hpp"
@@ -150,6 +151,47 @@ TEST_CASE("bvh: leaves of several primitives, few bins", "[accel]") {
     CHECK(c.any_mismatches == 0);
 }
 
+namespace {
+/// Union of the primitive boxes below ref; CHECKs on the way that every quantised slot box
+/// (as traversal computes it) contains the exact boxes below it.
+Bbox3<Real> check_subtree(const accel::Bvh& bvh, std::span<const Bbox3<Real>> boxes,
+                          accel::NodeRef ref, std::size_t& bad) {
+    Bbox3<Real> u;
+    if (accel::is_leaf(ref)) {
+        for (std::uint32_t i = 0; i < accel::leaf_count(ref); ++i)
+            u.extend(boxes[bvh.primitive_indices()[accel::leaf_first(ref) + i]]);
+        return u;
+    }
+    const accel::BvhNode& n = bvh.nodes()[ref];
+    for (int s = 0; s < accel::kBvhWidth; ++s) {
+        if (n.child[s] == accel::kEmptySlot) continue;
+        const Bbox3<Real> below = check_subtree(bvh, boxes, n.child[s], bad);
+        const Bbox3<Real> q = n.box(s);
+        for (int a = 0; a < 3; ++a)
+            if (!(q.lo[a] <= below.lo[a] && q.hi[a] >= below.hi[a])) ++bad;
+        u.extend(below);
+    }
+    return u;
+}
+}  // namespace
+
+TEST_CASE("bvh: quantised slot boxes contain every box below them", "[accel]") {
+    for (double extent : {1e-3, 5.0, 4e5}) {  // millimetre to UTM-sized coordinates
+        Prims p = random_prims(3000, 3000, 31, extent);
+        if (extent > 1e5)  // far from the origin, small primitives: quantisation rounding matters
+            for (auto& d : p.discs) d.radius = Real(1e-2);
+        const auto boxes = p.boxes();
+        accel::BvhBuildOptions o;
+        o.max_leaf_size = 2;
+        const accel::Bvh bvh = accel::Bvh::build(boxes, o);
+        std::size_t bad = 0;
+        check_subtree(bvh, boxes, 0, bad);
+        INFO("extent " << extent);
+        CHECK(bad == 0);
+        CHECK(sizeof(accel::BvhNode) == (sizeof(Real) == 4 ? 64 : 128));
+    }
+}
+
 TEST_CASE("bvh: flat axis-aligned boxes and rays in their planes", "[accel]") {
     // Horizontal discs: boxes of zero thickness in z; rays along x/y at exactly a disc's z.
     Prims p = random_prims(0, 2000, 9, 4.0, true);
@@ -253,8 +295,7 @@ TEST_CASE("bvh: parallel build gives the same tree as the serial build", "[accel
     REQUIRE(a.node_count() == b.node_count());
     bool same = true;
     for (std::size_t i = 0; i < a.node_count(); ++i)
-        same = same && std::memcmp(a.nodes()[i].bounds, b.nodes()[i].bounds, sizeof a.nodes()[i].bounds) == 0 &&
-               std::memcmp(a.nodes()[i].child, b.nodes()[i].child, sizeof a.nodes()[i].child) == 0;
+        same = same && std::memcmp(&a.nodes()[i], &b.nodes()[i], sizeof(accel::BvhNode)) == 0;
     CHECK(same);
     CHECK(std::equal(a.primitive_indices().begin(), a.primitive_indices().end(),
                      b.primitive_indices().begin()));

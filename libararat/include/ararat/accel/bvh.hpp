@@ -5,9 +5,11 @@
 /// the caller passes one box per primitive and, at trace time, a leaf callable that tests a
 /// primitive by its index in that box span.
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <span>
 #include <utility>
 #include <vector>
@@ -84,11 +86,38 @@ private:
     bool traverse(Ray& ray, Leaf& leaf) const;
 
     int collapse(const std::vector<detail::BinaryNode>& bin, std::uint32_t b, int depth);
+    /// Quantisation frame of a node whose children lie in box: origin = box.lo, and per axis
+    /// the smallest power-of-two scale with origin + 255 scale >= box.hi in Real arithmetic.
+    void set_frame(std::uint32_t node, const Bbox3<Real>& box) {
+        BvhNode& n = nodes_[node];
+        for (int a = 0; a < 3; ++a) {
+            const Real lo = box.lo[a], hi = box.hi[a];
+            const double extent = double(hi) - double(lo);
+            Real sc = std::numeric_limits<Real>::min();
+            if (extent > 0) {
+                int e = 0;
+                std::frexp(extent / 255.0, &e);  // extent / 255 < 2^e
+                sc = std::max(sc, Real(std::ldexp(1.0, e - 1)));
+            }
+            while (lo + Real(255) * sc < hi) sc *= Real(2);
+            n.origin[a] = lo;
+            n.scale[a] = sc;
+        }
+    }
+    /// Slot `slot` of node: the quantised planes just outside box (see BvhNode), and ref.
     void set_slot(std::uint32_t node, int slot, const Bbox3<Real>& box, NodeRef ref) {
         BvhNode& n = nodes_[node];
-        n.bounds[kLoX][slot] = box.lo.x; n.bounds[kHiX][slot] = box.hi.x;
-        n.bounds[kLoY][slot] = box.lo.y; n.bounds[kHiY][slot] = box.hi.y;
-        n.bounds[kLoZ][slot] = box.lo.z; n.bounds[kHiZ][slot] = box.hi.z;
+        for (int a = 0; a < 3; ++a) {
+            const double o = n.origin[a], sc = n.scale[a];
+            int lo = int(std::clamp(std::floor((double(box.lo[a]) - o) / sc), 0.0, 255.0));
+            int hi = int(std::clamp(std::ceil((double(box.hi[a]) - o) / sc), 0.0, 255.0));
+            n.q[2 * a][slot] = std::uint8_t(lo);
+            n.q[2 * a + 1][slot] = std::uint8_t(hi);
+            // fix up the rounding of origin + q * scale (a few steps at most)
+            while (lo > 0 && n.plane(2 * a, slot) > box.lo[a]) n.q[2 * a][slot] = std::uint8_t(--lo);
+            while (hi < 255 && n.plane(2 * a + 1, slot) < box.hi[a])
+                n.q[2 * a + 1][slot] = std::uint8_t(++hi);
+        }
         n.child[slot] = ref;
     }
     std::uint32_t new_node() {
@@ -96,8 +125,8 @@ private:
         std::memset(static_cast<void*>(&n), 0, sizeof n);  // padding too: trees compare bytewise
         for (int s = 0; s < kBvhWidth; ++s) {
             for (int r = 0; r < 6; r += 2) {
-                n.bounds[r][s] = kInf<Real>;
-                n.bounds[r + 1][s] = -kInf<Real>;
+                n.q[r][s] = 255;  // inverted (empty) box
+                n.q[r + 1][s] = 0;
             }
             n.child[s] = kEmptySlot;
         }
@@ -142,6 +171,7 @@ Bvh Bvh::build(std::span<const Bbox3<Real>> boxes, const BvhBuildOptions& option
     out.nodes_.reserve(refs.size() / (kBvhWidth - 1) + 1);
     if (bin[0].leaf) {
         const std::uint32_t root = out.new_node();
+        out.set_frame(root, bin[0].box);
         out.set_slot(root, 0, bin[0].box, make_leaf(bin[0].a, bin[0].b));
         out.depth_ = 1;
     } else {
@@ -170,6 +200,9 @@ inline int Bvh::collapse(const std::vector<detail::BinaryNode>& bin, std::uint32
         kids[best] = c.a;
         kids[k++] = c.b;
     }
+    Bbox3<Real> box;
+    for (int i = 0; i < k; ++i) box.extend(bin[kids[i]].box);
+    set_frame(node, box);
     int deepest = depth;
     for (int i = 0; i < k; ++i) {
         const auto& c = bin[kids[i]];

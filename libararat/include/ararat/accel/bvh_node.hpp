@@ -46,17 +46,36 @@ constexpr NodeRef make_leaf(std::uint32_t first, std::uint32_t count) {
 }
 inline constexpr NodeRef kEmptySlot = kLeafBit;  ///< a leaf of 0 primitives with an empty box
 
-/// Rows of BvhNode::bounds.
+/// Rows of BvhNode::q.
 enum BoundsRow : int { kLoX = 0, kHiX, kLoY, kHiY, kLoZ, kHiZ };
 
-/// kBvhWidth children: boxes (float in tracing precision, copied exactly from the builder's
-/// boxes, never rounded inward) and references. Unused slots have an empty box (lo = +inf,
-/// hi = -inf), which no ray can enter, and the reference kEmptySlot. Cache-line aligned: a
-/// float node is 112 bytes padded to 128 (exactly two lines instead of straddling three).
+/// kBvhWidth children with quantised boxes (as in Ylitie, Karras & Laine 2017, "Efficient
+/// incoherent ray traversal on GPUs through compressed wide BVHs", §3.1, 8 bits per plane):
+/// plane = origin[axis] + q * scale[axis], scale a power of two so that q * scale is exact and
+/// the sum rounds once, and every q chosen by the builder so that the plane computed that way
+/// lies outside the child's exact box (never inside: conservative whatever the rounding).
+/// Unused slots have the inverted box q_lo = 255, q_hi = 0 and the reference kEmptySlot (a leaf
+/// of no primitives, so a ray that still "enters" one through a degenerate scale does nothing).
+/// 64 bytes in float: one cache line per node.
 struct alignas(64) BvhNode {
-    Real bounds[6][kBvhWidth];
+    Real origin[3];
+    Real scale[3];
+    std::uint8_t q[6][kBvhWidth];
     NodeRef child[kBvhWidth];
+
+    /// The plane of row `row` for slot s as traversal computes it.
+    Real plane(int row, int s) const {
+        return origin[row / 2] + Real(q[row][s]) * scale[row / 2];
+    }
+    /// Box of slot s as traversal sees it (contains the builder's box; empty slots: lo > hi).
+    Bbox3<Real> box(int s) const {
+        return {{plane(kLoX, s), plane(kLoY, s), plane(kLoZ, s)},
+                {plane(kHiX, s), plane(kHiY, s), plane(kHiZ, s)}};
+    }
 };
+#ifndef ARARAT_TRACE_DOUBLE
+static_assert(sizeof(BvhNode) == 64, "one cache line per node");
+#endif
 
 /// The ray as node tests need it: origin, reciprocal direction, reciprocal direction rounded
 /// up for the far planes (Ize 2013, "Robust BVH ray traversal": multiplying the far distance
@@ -79,8 +98,34 @@ struct NodeRay {
 };
 
 namespace detail {
-// (vectors are passed by reference: 32-byte vectors by value change the ABI without AVX)
-inline void load_row(const Real* p, Simd<Real>& v) { std::memcpy(&v, p, sizeof v); }
+/// Row of 4 quantised planes as floats (exact: q <= 255). The bytes are widened by
+/// interleaving with zeros (punpcklbw, punpcklwd on SSE2) rather than by
+/// __builtin_convertvector on a byte vector, which GCC 12 scalarises. Reads 16 bytes from p
+/// (the row and what follows it in the node; only the first 4 are used), so p must point into
+/// a BvhNode's q.
+inline Simd<Real> load_row(const std::uint8_t* p) {
+    typedef std::uint8_t Bytes __attribute__((vector_size(16)));
+    typedef std::uint16_t Shorts __attribute__((vector_size(16)));
+    typedef std::int32_t Ints __attribute__((vector_size(16)));
+    Bytes b;
+    std::memcpy(&b, p, sizeof b);
+#if defined(__clang__)
+    const Bytes w8 = __builtin_shufflevector(b, Bytes{}, 0, 16, 1, 17, 2, 18, 3, 19, 4, 20, 5, 21,
+                                             6, 22, 7, 23);
+    Shorts s;
+    std::memcpy(&s, &w8, sizeof s);
+    const Shorts w16 = __builtin_shufflevector(s, Shorts{}, 0, 8, 1, 9, 2, 10, 3, 11);
+#else
+    const Bytes w8 =
+        __builtin_shuffle(b, Bytes{}, Bytes{0, 16, 1, 17, 2, 18, 3, 19, 4, 20, 5, 21, 6, 22, 7, 23});
+    Shorts s;
+    std::memcpy(&s, &w8, sizeof s);
+    const Shorts w16 = __builtin_shuffle(s, Shorts{}, Shorts{0, 8, 1, 9, 2, 10, 3, 11});
+#endif
+    Ints i;
+    std::memcpy(&i, &w16, sizeof i);  // little-endian: lane k = byte k of the row
+    return __builtin_convertvector(i, Simd<Real>);
+}
 /// Bit i set when lane i of the comparison result m is true.
 template <class M>
 inline unsigned lane_mask(const M& m) {
@@ -106,9 +151,9 @@ inline unsigned intersect_children(const BvhNode& n, const NodeRay& r, Real t_mi
     using V = Simd<Real>;
     V t0 = V{} + t_min, t1 = V{} + t_max;
     for (int i = 0; i < 3; ++i) {
-        V pn, pf;
-        detail::load_row(n.bounds[r.near_row[i]], pn);
-        detail::load_row(n.bounds[r.far_row[i]], pf);
+        // the planes exactly as BvhNode::plane computes them (q * scale is exact)
+        const V pn = n.origin[i] + detail::load_row(n.q[r.near_row[i]]) * n.scale[i];
+        const V pf = n.origin[i] + detail::load_row(n.q[r.far_row[i]]) * n.scale[i];
         const V tn = (pn - r.org[i]) * r.inv[i];
         const V tf = (pf - r.org[i]) * r.inv_up[i];
         t0 = tn > t0 ? tn : t0;
