@@ -7,6 +7,10 @@ target_compile_features(ararat_core INTERFACE cxx_std_20)
 if(ARARAT_TRACE_DOUBLE)
   target_compile_definitions(ararat_core INTERFACE ARARAT_TRACE_DOUBLE)
 endif()
+# Consumers of the headers need the GCC 12 SLP work-around too (see the top-level probe).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND NOT ARARAT_CXX_VECTOR_ROUNDING_OK)
+  target_compile_options(ararat_core INTERFACE -fno-tree-slp-vectorize)
+endif()
 
 # Adapter libraries: one per folder of src/, created when the folder has sources.
 #   ararat_adapter(<name> <folder> [deps...])  -> target ararat_<name>, alias ararat::<name>
