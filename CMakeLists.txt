@@ -16,6 +16,7 @@ option(ARARAT_SANITIZE     "Build with AddressSanitizer + UndefinedBehaviorSanit
 option(ARARAT_BENCH        "Build benchmarks (tests/bench; needs libembree-dev, google-benchmark)" ON)
 option(ARARAT_FUZZ         "Build libFuzzer targets (needs clang)" OFF)
 option(ARARAT_TRACE_DOUBLE "Trace in double precision (Real = double)" OFF)
+option(ARARAT_NATIVE       "Compile for the build machine's CPU (-march=native): AVX2/AVX-512 node and primitive tests" ON)
 
 set(ARARAT_WARNINGS -Wall -Wextra -Wpedantic -Wshadow=local -Wno-unused-parameter)
 
@@ -47,6 +48,18 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   if(NOT ARARAT_CXX_VECTOR_ROUNDING_OK)
     message(STATUS "GCC folds vector double->float->double round trips: adding -fno-tree-slp-vectorize")
     add_compile_options(-fno-tree-slp-vectorize)
+  endif()
+endif()
+# -march=native for everything (library, apps, tests, benchmarks), so that the tests check the
+# code that runs. -ffp-contract=off keeps the floating-point results those of the SSE2 build:
+# GCC 12 contracts a*b+c into FMA even with -std=c++20, which would break the exact sign
+# symmetry of the watertight triangle test's edge functions (u = cx*by - cy*bx) and the error
+# bounds derived for separately rounded products.
+if(ARARAT_NATIVE AND NOT ARARAT_FUZZ)
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-march=native ARARAT_HAVE_MARCH_NATIVE)
+  if(ARARAT_HAVE_MARCH_NATIVE)
+    add_compile_options(-march=native -ffp-contract=off)
   endif()
 endif()
 if(ARARAT_SANITIZE)
