@@ -146,7 +146,8 @@ inline unsigned lane_mask(const M& m) {
 /// the near-plane distances). NaN-safe: when dir[i] == 0 and the origin lies on a box plane,
 /// (plane - org) * inf is NaN; every max/min below keeps its other operand then (a
 /// comparison with NaN is false), so that axis is treated as unbounded: conservative.
-inline unsigned intersect_children(const BvhNode& n, const NodeRay& r, Real t_min, Real t_max,
+/// Always inlined: GCC 12 otherwise calls it and spills the traversal state around every node.
+[[gnu::always_inline]] inline unsigned intersect_children(const BvhNode& n, const NodeRay& r, Real t_min, Real t_max,
                                    Simd<Real>& t_entry) {
     using V = Simd<Real>;
     V t0 = V{} + t_min, t1 = V{} + t_max;
