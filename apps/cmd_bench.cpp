@@ -35,22 +35,13 @@
 #include "ararat/scene/build_geometry.hpp"
 #include "ararat/scene/synthetic.hpp"
 #include "ararat/scene/traceable.hpp"
+#include "ararat/tools/parallel_tbb.hpp"
 #include "commands.hpp"
 
 namespace ararat::cli {
 namespace {
 
-struct BenchTbbExecutor {
-    template <class F, class G>
-    void parallel_invoke(F&& f, G&& g) const {
-        tbb::parallel_invoke(f, g);
-    }
-    template <class F>
-    void parallel_for(std::size_t n, F&& body) const {
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n),
-                          [&](const tbb::blocked_range<std::size_t>& r) { body(r.begin(), r.end()); });
-    }
-};
+using BenchTbbExecutor = TbbExecutor;  // ararat/tools/parallel_tbb.hpp
 
 struct FileRay {
     float ox, oy, oz, tnear, dx, dy, dz, tfar;

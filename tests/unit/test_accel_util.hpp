@@ -13,23 +13,14 @@
 #include "ararat/core/rng.hpp"
 #include "ararat/geometry/disc.hpp"
 #include "ararat/geometry/sphere.hpp"
+#include "ararat/tools/parallel_tbb.hpp"
 
 namespace ararat::accel_test {
 
 inline constexpr std::uint32_t kNoHit = 0xFFFFFFFFu;
 
 /// The oneTBB executor for the builders (accel/executor.hpp).
-struct TbbExecutor {
-    template <class F, class G>
-    void parallel_invoke(F&& f, G&& g) const {
-        tbb::parallel_invoke(f, g);
-    }
-    template <class F>
-    void parallel_for(std::size_t n, F&& body) const {
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n),
-                          [&](const tbb::blocked_range<std::size_t>& r) { body(r.begin(), r.end()); });
-    }
-};
+using TbbExecutor = ararat::TbbExecutor;
 
 inline Vec3d random_unit(RngStream& rng) {
     const double z = 2 * rng.next_double() - 1, phi = kTwoPi * rng.next_double();
