@@ -83,11 +83,9 @@ TEST_CASE("Lambertian plane albedo = rho (directional-hemispherical)", "[integra
     CHECK(a.total(1).mean == Approx(0.5).epsilon(1e-5));
 }
 
-TEST_CASE("white furnace: conservative periodic canopy has albedo 1 and HDRF 1", "[integrator]") {
-    // Leaves rho + tau = 1 over a white soil in a periodic tile absorb nothing (VALIDATION §4).
-    Fixture f;
-    const std::uint32_t soil = f.mats.add_lambertian("soil", constant(1.0), {}, -1, "test");
-    const std::uint32_t leaf = f.mats.add_lambertian("leaf", constant(0.55), constant(0.45), -1, "test");
+namespace {
+/// A 2 x 2 m periodic tile of discs (r 0.1, LAI 2, 0.2..1 m) over a ground plane z = 0.
+test::BruteGeometry furnace_canopy(std::uint32_t soil, std::uint32_t leaf) {
     io::SceneDescription d;
     synthetic::CanopyParams p;
     p.tile_x = p.tile_y = 2.0;
@@ -100,6 +98,16 @@ TEST_CASE("white furnace: conservative periodic canopy has albedo 1 and HDRF 1",
     test::BruteGeometry g;
     g.ground_material = soil;
     for (const auto& k : d.discs) g.discs.push_back({d.vertices[k.centre], normalize(d.vertices[k.normal]), k.radius, leaf});
+    return g;
+}
+}  // namespace
+
+TEST_CASE("white furnace: conservative periodic canopy has albedo 1 and HDRF 1", "[integrator]") {
+    // Leaves rho + tau = 1 over a white soil in a periodic tile absorb nothing (VALIDATION §4).
+    Fixture f;
+    const std::uint32_t soil = f.mats.add_lambertian("soil", constant(1.0), {}, -1, "test");
+    const std::uint32_t leaf = f.mats.add_lambertian("leaf", constant(0.55), constant(0.45), -1, "test");
+    const test::BruteGeometry g = furnace_canopy(soil, leaf);
     const Bbox3<Real> b = g.finite_bounds();
     const Tile tile{0, 0, 2, 2, 0, b.hi.z};
     PeriodicGeometry<test::BruteGeometry> pg(g, tile);
@@ -194,18 +202,7 @@ TEST_CASE("white furnace under a non-uniform sky map: albedo 1", "[integrator]")
     Fixture f;
     const std::uint32_t soil = f.mats.add_lambertian("soil", constant(1.0), {}, -1, "test");
     const std::uint32_t leaf = f.mats.add_lambertian("leaf", constant(0.6), constant(0.4), -1, "test");
-    io::SceneDescription d;
-    synthetic::CanopyParams p;
-    p.tile_x = p.tile_y = 2.0;
-    p.leaf_radius = 0.1;
-    p.lai = 2.0;
-    p.z_bottom = 0.2;
-    p.z_top = 1.0;
-    p.ground = false;
-    synthetic::add_poisson_canopy(d, p);
-    test::BruteGeometry g;
-    g.ground_material = soil;
-    for (const auto& k : d.discs) g.discs.push_back({d.vertices[k.centre], normalize(d.vertices[k.normal]), k.radius, leaf});
+    const test::BruteGeometry g = furnace_canopy(soil, leaf);
     const Bbox3<Real> b = g.finite_bounds();
     PeriodicGeometry<test::BruteGeometry> pg(g, Tile{0, 0, 2, 2, 0, b.hi.z});
     const SkyMap sky = test_sky_map();

@@ -115,15 +115,10 @@ TEST_CASE("tilted Lambertian facet: BRF = rho (n.s) / cos(theta_sun)", "[render]
     }
 }
 
-TEST_CASE("sensor geometry: a black sphere covers pi r^2 of the target under a white sky", "[render]") {
-    // HDRF with only an isotropic sky: rays missing the sphere see the sky (1), rays hitting it
-    // see black. The sphere's shadow along a view of zenith theta on the horizontal reference
-    // plane is an ellipse of area pi r^2 / cos(theta) (pi r^2 across the view, VALIDATION
-    // §6), so HDRF = 1 - pi r^2 / (A cos theta) while the ellipse stays inside the target.
-    Scratch s;
-    s.write("m.matlib", "srm black 0\n");
-    s.write("scene.obj", "usemtl black\nv 0 0 2\nsph -1 1.5\n");
-    const char* job = R"([scene]
+namespace {
+/// A black sphere (r 1.5 at z 2) under a white isotropic sky, sun off: HDRF = 1 - the
+/// fraction of the target that the sphere's shadow along the view covers.
+const char* kSphereJob = R"([scene]
 objects = "scene.obj"
 materials = "m.matlib"
 [spectral]
@@ -141,7 +136,20 @@ reference_z = 2.0
 [sampling]
 rays_per_view = 40000
 )";
-    const io::RunResult r = s.run(job);
+void write_black_sphere(const Scratch& s) {
+    s.write("m.matlib", "srm black 0\n");
+    s.write("scene.obj", "usemtl black\nv 0 0 2\nsph -1 1.5\n");
+}
+}  // namespace
+
+TEST_CASE("sensor geometry: a black sphere covers pi r^2 of the target under a white sky", "[render]") {
+    // HDRF with only an isotropic sky: rays missing the sphere see the sky (1), rays hitting it
+    // see black. The sphere's shadow along a view of zenith theta on the horizontal reference
+    // plane is an ellipse of area pi r^2 / cos(theta) (pi r^2 across the view, VALIDATION
+    // §6), so HDRF = 1 - pi r^2 / (A cos theta) while the ellipse stays inside the target.
+    Scratch s;
+    write_black_sphere(s);
+    const io::RunResult r = s.run(kSphereJob);
     for (const auto& v : r.views) {
         const double expect = 1 - kPi * 1.5 * 1.5 / (64.0 * std::cos(radians(v.zenith_deg)));
         INFO("view " << v.zenith_deg << " hdrf " << v.brf.value[0] << " +- " << v.brf.stderr[0]);
@@ -153,30 +161,15 @@ rays_per_view = 40000
 
 TEST_CASE("honest error bars: +-2 SE covers the true value ~95% of the time over seeds", "[render]") {
     Scratch s;
-    s.write("m.matlib", "srm black 0\n");
-    s.write("scene.obj", "usemtl black\nv 0 0 2\nsph -1 1.5\n");
-    const char* job = R"([scene]
-objects = "scene.obj"
-materials = "m.matlib"
-[spectral]
-bands_nm = [550]
-[sun]
-irradiance = 0.0
-[sky]
-radiance = 1.0
-[sensor]
-type = "brf"
-view_zenith_deg = [30]
-target = [-4, -4, 4, 4]
-reference_z = 2.0
-[sampling]
-rays_per_view = 1000
-)";
+    write_black_sphere(s);
+    const std::vector<std::string> job{"sensor.view_zenith_deg=[30]", "sampling.rays_per_view=1000"};
     const double expect = 1 - kPi * 1.5 * 1.5 / (64.0 * std::cos(radians(30.0)));
     const int seeds = 300;
     int covered = 0;
     for (int seed = 1; seed <= seeds; ++seed) {
-        const io::RunResult r = s.run(job, {"sampling.seed=" + std::to_string(seed)}, 1);
+        std::vector<std::string> sets = job;
+        sets.push_back("sampling.seed=" + std::to_string(seed));
+        const io::RunResult r = s.run(kSphereJob, sets, 1);
         covered += std::abs(r.views[0].brf.value[0] - expect) < 2 * r.views[0].brf.stderr[0];
     }
     // coverage of a 2-sigma interval is 0.954; over 300 seeds its sd is 0.012: [0.90, 0.995]
@@ -478,27 +471,10 @@ TEST_CASE("branching ratio m = 3 estimates the same BRF as path tracing", "[rend
 
 TEST_CASE("target_rel_error adds rays until every BRF's SE / value is below it", "[render]") {
     Scratch s;
-    s.write("m.matlib", "srm black 0\n");
-    s.write("scene.obj", "usemtl black\nv 0 0 2\nsph -1 1.5\n");
-    const char* job = R"([scene]
-objects = "scene.obj"
-materials = "m.matlib"
-[spectral]
-bands_nm = [550]
-[sun]
-irradiance = 0.0
-[sky]
-radiance = 1.0
-[sensor]
-type = "brf"
-view_zenith_deg = [0, 40]
-target = [-4, -4, 4, 4]
-reference_z = 2.0
-[sampling]
-rays_per_view = 1000
-target_rel_error = 0.004
-)";
-    const auto r = s.run(job);
+    write_black_sphere(s);
+    const std::vector<std::string> job{"sensor.view_zenith_deg=[0, 40]", "sampling.rays_per_view=1000",
+                                       "sampling.target_rel_error=0.004"};
+    const auto r = s.run(kSphereJob, job);
     for (const auto& v : r.views) {
         INFO("rays " << v.rays << " rel " << v.brf.stderr[0] / v.brf.value[0]);
         CHECK(v.rays > 1000);
@@ -507,7 +483,9 @@ target_rel_error = 0.004
     }
     CHECK(r.warnings.empty());
     // a cap below what is needed: stops there and says so
-    const auto capped = s.run(job, {"sampling.max_rays_per_view=3000"});
+    std::vector<std::string> capped_job = job;
+    capped_job.push_back("sampling.max_rays_per_view=3000");
+    const auto capped = s.run(kSphereJob, capped_job);
     CHECK(capped.views[0].rays == 3000);
     REQUIRE(!capped.warnings.empty());
     CHECK(capped.warnings.back().find("not reached") != std::string::npos);
