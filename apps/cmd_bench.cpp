@@ -3,10 +3,7 @@
 // "trace"); tests/bench/yardstick_embree.cpp prints the same lines for Embree on the same rays,
 // and scripts/bench puts them side by side (tests/bench/README.md).
 //
-// Ray file (little-endian): char[8] "CBRAYS1\0", uint32 version = 1, uint32 query (0 closest,
-// 1 occlusion), uint64 count, then per ray float32 ox oy oz tnear dx dy dz tfar (file
-// coordinates). Hit file: "CBHITS1\0", same header, then per ray float32 t, uint32 prim
-// (0xFFFFFFFF = miss), float32 u, float32 v.
+// Ray and hit files: ararat/tools/ray_file.hpp.
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
@@ -36,6 +33,7 @@
 #include "ararat/scene/synthetic.hpp"
 #include "ararat/scene/traceable.hpp"
 #include "ararat/tools/parallel_tbb.hpp"
+#include "ararat/tools/ray_file.hpp"
 #include "commands.hpp"
 
 namespace ararat::cli {
@@ -43,59 +41,14 @@ namespace {
 
 using BenchTbbExecutor = TbbExecutor;  // ararat/tools/parallel_tbb.hpp
 
-struct FileRay {
-    float ox, oy, oz, tnear, dx, dy, dz, tfar;
-};
-static_assert(sizeof(FileRay) == 32);
-struct FileHit {
-    float t;
-    std::uint32_t prim;
-    float u, v;
-};
-static_assert(sizeof(FileHit) == 16);
+using tools::FileHit;
+using tools::FileRay;
 
 struct RaySet {
     std::string name;
     std::uint32_t query = 0;  // 0 closest, 1 occlusion
     std::vector<FileRay> rays;
 };
-
-void write_header(std::ofstream& os, const char* magic, std::uint32_t query, std::uint64_t count) {
-    char m[8] = {};
-    std::memcpy(m, magic, 7);
-    const std::uint32_t version = 1;
-    os.write(m, 8);
-    os.write(reinterpret_cast<const char*>(&version), 4);
-    os.write(reinterpret_cast<const char*>(&query), 4);
-    os.write(reinterpret_cast<const char*>(&count), 8);
-}
-
-void write_rays(const std::string& path, const RaySet& s) {
-    std::ofstream os(path, std::ios::binary);
-    if (!os) throw IoError(path, 0, "cannot write");
-    write_header(os, "CBRAYS1", s.query, s.rays.size());
-    os.write(reinterpret_cast<const char*>(s.rays.data()), std::streamsize(s.rays.size() * sizeof(FileRay)));
-    if (!os) throw IoError(path, 0, "write failed");
-}
-
-bool read_rays(const std::string& path, const std::string& name, RaySet& s) {
-    std::ifstream is(path, std::ios::binary);
-    if (!is) return false;
-    char m[8];
-    std::uint32_t version = 0;
-    std::uint64_t count = 0;
-    is.read(m, 8);
-    is.read(reinterpret_cast<char*>(&version), 4);
-    is.read(reinterpret_cast<char*>(&s.query), 4);
-    is.read(reinterpret_cast<char*>(&count), 8);
-    if (!is || std::memcmp(m, "CBRAYS1", 8) != 0 || version != 1 || s.query > 1)
-        throw IoError(path, 0, "not a CBRAYS1 version 1 ray file");
-    s.name = name;
-    s.rays.resize(count);
-    is.read(reinterpret_cast<char*>(s.rays.data()), std::streamsize(count * sizeof(FileRay)));
-    if (!is) throw IoError(path, 0, "truncated ray file");
-    return true;
-}
 
 /// Ray sets over the finite box b (file coordinates): nadir = orthographic grid looking down;
 /// incoherent = uniform origins in the box, uniform directions; shadow = uniform origins
@@ -236,14 +189,15 @@ int run_bench(const BenchOptions& o, const GlobalOptions& g) {
     for (const auto& name : split(o.raysets)) {
         RaySet s;
         if (!o.load_rays.empty()) {
-            if (!read_rays(o.load_rays + "/rays_" + name + ".bin", name, s)) continue;
+            if (!tools::read_ray_file(o.load_rays + "/rays_" + name + ".bin", s.query, s.rays)) continue;
+            s.name = name;
         } else {
             if (box.empty()) throw Error("bench: the scene has no finite geometry to aim rays at");
             s = make_rays(name, box, o.n_rays, o.seed);
         }
         if (!o.dump_rays.empty()) {
             std::filesystem::create_directories(o.dump_rays);
-            write_rays(o.dump_rays + "/rays_" + name + ".bin", s);
+            tools::write_ray_file(o.dump_rays + "/rays_" + name + ".bin", s.query, s.rays);
         }
         sets.push_back(std::move(s));
     }
@@ -306,11 +260,7 @@ int run_bench(const BenchOptions& o, const GlobalOptions& g) {
         }
         if (!o.dump_hits.empty()) {
             std::filesystem::create_directories(o.dump_hits);
-            const std::string path = o.dump_hits + "/hits_" + s.name + ".bin";
-            std::ofstream os(path, std::ios::binary);
-            if (!os) throw IoError(path, 0, "cannot write");
-            write_header(os, "CBHITS1", s.query, hits.size());
-            os.write(reinterpret_cast<const char*>(hits.data()), std::streamsize(hits.size() * sizeof(FileHit)));
+            tools::write_hit_file(o.dump_hits + "/hits_" + s.name + ".bin", s.query, hits);
         }
     }
     if (!g.quiet && sets.empty()) std::cerr << "ararat bench: no ray sets traced\n";

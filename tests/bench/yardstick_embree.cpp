@@ -27,16 +27,12 @@
 #include <string>
 #include <vector>
 
+#include "ararat/tools/ray_file.hpp"
+
 namespace {
 
-struct FileRay {
-    float ox, oy, oz, tnear, dx, dy, dz, tfar;
-};
-struct FileHit {
-    float t;
-    std::uint32_t prim;
-    float u, v;
-};
+using ararat::tools::FileHit;
+using ararat::tools::FileRay;
 
 struct Mesh {
     std::vector<float> v;                // xyz
@@ -120,23 +116,6 @@ Mesh read_obj(const std::string& path) {
         }
     }
     return m;
-}
-
-bool read_rays(const std::string& path, std::uint32_t& query, std::vector<FileRay>& rays) {
-    std::ifstream is(path, std::ios::binary);
-    if (!is) return false;
-    char magic[8];
-    std::uint32_t version;
-    std::uint64_t count;
-    is.read(magic, 8);
-    is.read(reinterpret_cast<char*>(&version), 4);
-    is.read(reinterpret_cast<char*>(&query), 4);
-    is.read(reinterpret_cast<char*>(&count), 8);
-    if (!is || std::memcmp(magic, "CBRAYS1", 8) != 0 || version != 1) fail("bad ray file " + path);
-    rays.resize(count);
-    is.read(reinterpret_cast<char*>(rays.data()), std::streamsize(count * sizeof(FileRay)));
-    if (!is) fail("truncated ray file " + path);
-    return true;
 }
 
 std::vector<std::string> split(const std::string& s) {
@@ -254,7 +233,7 @@ int main(int argc, char** argv) {
     for (const auto& name : split(raysets)) {
         std::uint32_t query = 0;
         std::vector<FileRay> rays;
-        if (!read_rays(load_rays + "/rays_" + name + ".bin", query, rays)) continue;
+        if (!ararat::tools::read_ray_file(load_rays + "/rays_" + name + ".bin", query, rays)) continue;
         std::vector<FileHit> hits(rays.size());
         for (int t : threads) {
             tbb::task_arena arena(t);
@@ -309,16 +288,7 @@ int main(int argc, char** argv) {
             std::fflush(stdout);
         }
         if (!dump_hits.empty()) {
-            const std::string path = dump_hits + "/hits_" + name + ".bin";
-            std::ofstream os(path, std::ios::binary);
-            const char magic[8] = "CBHITS1";
-            const std::uint32_t version = 1;
-            const std::uint64_t count = hits.size();
-            os.write(magic, 8);
-            os.write(reinterpret_cast<const char*>(&version), 4);
-            os.write(reinterpret_cast<const char*>(&query), 4);
-            os.write(reinterpret_cast<const char*>(&count), 8);
-            os.write(reinterpret_cast<const char*>(hits.data()), std::streamsize(hits.size() * sizeof(FileHit)));
+            ararat::tools::write_hit_file(dump_hits + "/hits_" + name + ".bin", query, hits);
         }
     }
     rtcReleaseScene(scene);

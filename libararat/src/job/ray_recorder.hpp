@@ -3,46 +3,28 @@
 // `ararat bench --load-rays` on exactly the same rays). Wraps any integrator geometry G; each
 // intersect/occluded call appends the ray (file coordinates) to a per-query buffer, up to a
 // cap. Single-threaded use only (the render is run with one thread when recording).
-#include <cstdint>
-#include <cstring>
-#include <fstream>
 #include <string>
 #include <vector>
 
-#include "ararat/core/error.hpp"
 #include "ararat/core/ray.hpp"
+#include "ararat/geometry/surface.hpp"
+#include "ararat/tools/ray_file.hpp"
 
 namespace ararat::io {
 
 struct RecordedRays {
-    std::vector<float> closest, occluded;  ///< 8 floats per ray: ox oy oz tnear dx dy dz tfar
+    std::vector<tools::FileRay> closest, occluded;
     std::size_t cap = 2'000'000;
     Vec3d offset;
-    void add(std::vector<float>& v, const Ray& r) {
-        if (v.size() / 8 >= cap) return;
-        const float f[8] = {float(double(r.org.x) + offset.x), float(double(r.org.y) + offset.y),
-                            float(double(r.org.z) + offset.z), r.t_min, r.dir.x, r.dir.y, r.dir.z, r.t_max};
-        v.insert(v.end(), f, f + 8);
+    void add(std::vector<tools::FileRay>& v, const Ray& r) {
+        if (v.size() >= cap) return;
+        v.push_back({float(double(r.org.x) + offset.x), float(double(r.org.y) + offset.y),
+                     float(double(r.org.z) + offset.z), r.t_min, r.dir.x, r.dir.y, r.dir.z, r.t_max});
     }
-    /// CBRAYS1 files (the `ararat bench` ray format): DIR/rays_render_closest.bin and
-    /// DIR/rays_render_shadow.bin.
+    /// DIR/rays_render_closest.bin and DIR/rays_render_shadow.bin (tools/ray_file.hpp).
     void write(const std::string& dir) const {
-        auto one = [&](const std::string& name, const std::vector<float>& v, std::uint32_t query) {
-            const std::string path = dir + "/rays_" + name + ".bin";
-            std::ofstream os(path, std::ios::binary);
-            if (!os) throw IoError(path, 0, "cannot write ray file");
-            char magic[8] = {'C', 'B', 'R', 'A', 'Y', 'S', '1', '\0'};
-            const std::uint32_t version = 1;
-            const std::uint64_t count = v.size() / 8;
-            os.write(magic, 8);
-            os.write(reinterpret_cast<const char*>(&version), 4);
-            os.write(reinterpret_cast<const char*>(&query), 4);
-            os.write(reinterpret_cast<const char*>(&count), 8);
-            os.write(reinterpret_cast<const char*>(v.data()), std::streamsize(v.size() * sizeof(float)));
-            if (!os) throw IoError(path, 0, "write failed");
-        };
-        one("render_closest", closest, 0);
-        one("render_shadow", occluded, 1);
+        tools::write_ray_file(dir + "/rays_render_closest.bin", 0, closest);
+        tools::write_ray_file(dir + "/rays_render_shadow.bin", 1, occluded);
     }
 };
 
