@@ -258,6 +258,15 @@ int run_bench(const BenchOptions& o, const GlobalOptions& g) {
                   {"cpu_s", median(cpu)}, {"mrays_cpu_s", median(cpu) > 0 ? double(rays.size()) / median(cpu) * 1e-6 : 0.0},
                   {"hit_frac", rays.empty() ? 0.0 : double(n_hit) / double(rays.size())}, {"reps", reps}});
         }
+#ifdef ARARAT_BVH_STATS
+        {
+            auto& st = accel::bvh_stats();
+            const double nr = double(rays.size()) * reps * threads.size();
+            std::cerr << s.name << ": nodes/ray " << double(st.nodes) / nr << " leaves/ray "
+                      << double(st.leaves) / nr << " prims/ray " << double(st.prims) / nr << "\n";
+            st.nodes = st.leaves = st.prims = 0;
+        }
+#endif
         if (!o.dump_hits.empty()) {
             std::filesystem::create_directories(o.dump_hits);
             tools::write_hit_file(o.dump_hits + "/hits_" + s.name + ".bin", s.query, hits);

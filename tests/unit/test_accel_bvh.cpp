@@ -152,8 +152,8 @@ TEST_CASE("bvh: leaves of several primitives, few bins", "[accel]") {
 }
 
 namespace {
-/// Union of the primitive boxes below ref; CHECKs on the way that every quantised slot box
-/// (as traversal computes it) contains the exact boxes below it.
+/// Union of the primitive boxes below ref; CHECKs on the way that every slot box (as
+/// traversal reads it) contains the exact boxes below it.
 Bbox3<Real> check_subtree(const accel::Bvh& bvh, std::span<const Bbox3<Real>> boxes,
                           accel::NodeRef ref, std::size_t& bad) {
     Bbox3<Real> u;
@@ -175,10 +175,10 @@ Bbox3<Real> check_subtree(const accel::Bvh& bvh, std::span<const Bbox3<Real>> bo
 }
 }  // namespace
 
-TEST_CASE("bvh: quantised slot boxes contain every box below them", "[accel]") {
+TEST_CASE("bvh: slot boxes contain every box below them", "[accel]") {
     for (double extent : {1e-3, 5.0, 4e5}) {  // millimetre to UTM-sized coordinates
         Prims p = random_prims(3000, 3000, 31, extent);
-        if (extent > 1e5)  // far from the origin, small primitives: quantisation rounding matters
+        if (extent > 1e5)  // far from the origin, small primitives: any rounding would matter
             for (auto& d : p.discs) d.radius = Real(1e-2);
         const auto boxes = p.boxes();
         accel::BvhBuildOptions o;
@@ -188,7 +188,7 @@ TEST_CASE("bvh: quantised slot boxes contain every box below them", "[accel]") {
         check_subtree(bvh, boxes, 0, bad);
         INFO("extent " << extent);
         CHECK(bad == 0);
-        CHECK(sizeof(accel::BvhNode) == (sizeof(Real) == 4 ? 64 : 128));
+        CHECK(sizeof(accel::BvhNode) % 64 == 0);  // whole cache lines
     }
 }
 
@@ -300,9 +300,10 @@ TEST_CASE("bvh: parallel build gives the same tree as the serial build", "[accel
     CHECK(std::equal(a.primitive_indices().begin(), a.primitive_indices().end(),
                      b.primitive_indices().begin()));
     CHECK(a.bounds() == bounds_of(boxes));
-    // fill: wide nodes are mostly full
+    // fill: the greedy collapse (open the largest child) fills 4-wide nodes to ~75 % and
+    // 8-wide ones to ~57 % on this input; a broken collapse (one child per node) would not
     std::size_t slots = 0;
     for (const auto& n : a.nodes())
         for (auto ref : n.child) slots += ref != accel::kEmptySlot;
-    CHECK(double(slots) / double(a.node_count() * accel::kBvhWidth) > 0.7);
+    CHECK(double(slots) / double(a.node_count() * accel::kBvhWidth) > (accel::kBvhWidth == 4 ? 0.7 : 0.55));
 }

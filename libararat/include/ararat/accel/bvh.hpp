@@ -5,6 +5,9 @@
 /// the caller passes one box per primitive and, at trace time, a leaf callable that tests a
 /// primitive by its index in that box span.
 #include <algorithm>
+#ifdef ARARAT_BVH_STATS
+#include <atomic>
+#endif
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -21,6 +24,18 @@
 #include "ararat/core/ray.hpp"
 
 namespace ararat::accel {
+
+#ifdef ARARAT_BVH_STATS
+/// Traversal counters, compiled in only with -DARARAT_BVH_STATS (a diagnostic build for
+/// tests/bench/README.md: `ararat bench` then prints visits per ray; atomics, so slow).
+struct BvhStats {
+    std::atomic<std::uint64_t> nodes{0}, leaves{0}, prims{0};
+};
+inline BvhStats& bvh_stats() {
+    static BvhStats s;
+    return s;
+}
+#endif
 
 class Bvh {
 public:
@@ -46,7 +61,12 @@ public:
     /// whether any leaf call returned true. No allocation, no exceptions, no recursion.
     template <class Leaf>
     bool intersect(Ray& ray, Leaf&& leaf) const {
-        return traverse<true>(ray, leaf);
+        auto l = [&](std::uint32_t first, std::uint32_t count, Ray& r) -> bool {
+            bool found = false;
+            for (std::uint32_t i = 0; i < count; ++i) found |= leaf(prim_index_[first + i], r);
+            return found;
+        };
+        return traverse<true>(ray, l);
     }
 
     /// Any hit: calls leaf(prim_index, ray) (ray is const) until one returns true; returns
@@ -54,8 +74,28 @@ public:
     template <class Leaf>
     bool occluded(const Ray& ray, Leaf&& leaf) const {
         Ray r = ray;
-        auto l = [&](std::uint32_t i, Ray& rr) -> bool { return leaf(i, std::as_const(rr)); };
+        auto l = [&](std::uint32_t first, std::uint32_t count, Ray& rr) -> bool {
+            for (std::uint32_t i = 0; i < count; ++i)
+                if (leaf(prim_index_[first + i], std::as_const(rr))) return true;
+            return false;
+        };
         return traverse<false>(r, l);
+    }
+
+    /// Closest hit, one call per leaf: leaf(first, count, ray) tests the items
+    /// primitive_indices()[first .. first + count) (count <= max_leaf_size), with the same
+    /// contract as intersect's per-primitive callable (true iff a hit lowered ray.t_max).
+    /// For packet tests of a leaf's primitives.
+    template <class Leaf>
+    bool intersect_leaves(Ray& ray, Leaf&& leaf) const {
+        return traverse<true>(ray, leaf);
+    }
+    /// Any hit, one call per leaf: leaf(first, count, ray) returns whether one of the leaf's
+    /// items blocks the segment (it must not change ray).
+    template <class Leaf>
+    bool occluded_leaves(const Ray& ray, Leaf&& leaf) const {
+        Ray r = ray;
+        return traverse<false>(r, leaf);
     }
 
     /// Union of the boxes of the primitives in the hierarchy (empty if none).
@@ -86,37 +126,12 @@ private:
     bool traverse(Ray& ray, Leaf& leaf) const;
 
     int collapse(const std::vector<detail::BinaryNode>& bin, std::uint32_t b, int depth);
-    /// Quantisation frame of a node whose children lie in box: origin = box.lo, and per axis
-    /// the smallest power-of-two scale with origin + 255 scale >= box.hi in Real arithmetic.
-    void set_frame(std::uint32_t node, const Bbox3<Real>& box) {
-        BvhNode& n = nodes_[node];
-        for (int a = 0; a < 3; ++a) {
-            const Real lo = box.lo[a], hi = box.hi[a];
-            const double extent = double(hi) - double(lo);
-            Real sc = std::numeric_limits<Real>::min();
-            if (extent > 0) {
-                int e = 0;
-                std::frexp(extent / 255.0, &e);  // extent / 255 < 2^e
-                sc = std::max(sc, Real(std::ldexp(1.0, e - 1)));
-            }
-            while (lo + Real(255) * sc < hi) sc *= Real(2);
-            n.origin[a] = lo;
-            n.scale[a] = sc;
-        }
-    }
-    /// Slot `slot` of node: the quantised planes just outside box (see BvhNode), and ref.
+    /// Slot `slot` of node: box (exactly) and ref.
     void set_slot(std::uint32_t node, int slot, const Bbox3<Real>& box, NodeRef ref) {
         BvhNode& n = nodes_[node];
         for (int a = 0; a < 3; ++a) {
-            const double o = n.origin[a], sc = n.scale[a];
-            int lo = int(std::clamp(std::floor((double(box.lo[a]) - o) / sc), 0.0, 255.0));
-            int hi = int(std::clamp(std::ceil((double(box.hi[a]) - o) / sc), 0.0, 255.0));
-            n.q[2 * a][slot] = std::uint8_t(lo);
-            n.q[2 * a + 1][slot] = std::uint8_t(hi);
-            // fix up the rounding of origin + q * scale (a few steps at most)
-            while (lo > 0 && n.plane(2 * a, slot) > box.lo[a]) n.q[2 * a][slot] = std::uint8_t(--lo);
-            while (hi < 255 && n.plane(2 * a + 1, slot) < box.hi[a])
-                n.q[2 * a + 1][slot] = std::uint8_t(++hi);
+            n.b[2 * a][slot] = box.lo[a];
+            n.b[2 * a + 1][slot] = box.hi[a];
         }
         n.child[slot] = ref;
     }
@@ -125,8 +140,8 @@ private:
         std::memset(static_cast<void*>(&n), 0, sizeof n);  // padding too: trees compare bytewise
         for (int s = 0; s < kBvhWidth; ++s) {
             for (int r = 0; r < 6; r += 2) {
-                n.q[r][s] = 255;  // inverted (empty) box
-                n.q[r + 1][s] = 0;
+                n.b[r][s] = kInf<Real>;  // inverted (empty) box
+                n.b[r + 1][s] = -kInf<Real>;
             }
             n.child[s] = kEmptySlot;
         }
@@ -171,7 +186,6 @@ Bvh Bvh::build(std::span<const Bbox3<Real>> boxes, const BvhBuildOptions& option
     out.nodes_.reserve(refs.size() / (kBvhWidth - 1) + 1);
     if (bin[0].leaf) {
         const std::uint32_t root = out.new_node();
-        out.set_frame(root, bin[0].box);
         out.set_slot(root, 0, bin[0].box, make_leaf(bin[0].a, bin[0].b));
         out.depth_ = 1;
     } else {
@@ -200,9 +214,6 @@ inline int Bvh::collapse(const std::vector<detail::BinaryNode>& bin, std::uint32
         kids[best] = c.a;
         kids[k++] = c.b;
     }
-    Bbox3<Real> box;
-    for (int i = 0; i < k; ++i) box.extend(bin[kids[i]].box);
-    set_frame(node, box);
     int deepest = depth;
     for (int i = 0; i < k; ++i) {
         const auto& c = bin[kids[i]];
@@ -242,6 +253,9 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf) const {
     NodeRef ref = 0;
     for (;;) {
         if (!is_leaf(ref)) {
+#ifdef ARARAT_BVH_STATS
+            bvh_stats().nodes.fetch_add(1, std::memory_order_relaxed);
+#endif
             Simd<Real> t_entry;
             unsigned mask = intersect_children(nodes_[ref], nr, ray.t_min, t_cull, t_entry);
             const BvhNode& n = nodes_[ref];
@@ -277,13 +291,15 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf) const {
                 continue;
             }
         } else {
-            const std::uint32_t first = leaf_first(ref), count = leaf_count(ref);
-            for (std::uint32_t i = 0; i < count; ++i) {
-                if (leaf(prim_index_[first + i], ray)) {
-                    if constexpr (!Closest) return true;
-                    hit = true;
-                    t_cull = ray.t_max * kPad;
-                }
+            const std::uint32_t count = leaf_count(ref);
+#ifdef ARARAT_BVH_STATS
+            bvh_stats().leaves.fetch_add(1, std::memory_order_relaxed);
+            bvh_stats().prims.fetch_add(count, std::memory_order_relaxed);
+#endif
+            if (count != 0 && leaf(leaf_first(ref), count, ray)) {
+                if constexpr (!Closest) return true;
+                hit = true;
+                t_cull = ray.t_max * kPad;
             }
         }
         // Pop the next candidate that may still hold a closer hit.

@@ -21,13 +21,18 @@ namespace ararat::accel {
 struct BvhBuildOptions {
     /// Largest number of primitives per leaf (1..15). With 1, every primitive's own box sits
     /// in a wide node, so the primitives of a leaf are visited in the order the ray enters
-    /// their boxes (Kay-Kajiya ordering down to the primitive).
-    std::uint32_t max_leaf_size = 1;
+    /// their boxes (Kay-Kajiya ordering down to the primitive). 0 = automatic: SceneGeometry
+    /// picks per prototype (packets of triangles; Bvh::build itself treats 0 as 1).
+    std::uint32_t max_leaf_size = 0;
     /// SAH bins per axis, all three axes tried (2..64).
     std::uint32_t bin_count = 16;
     /// SAH costs of visiting a node and of testing one primitive (relative).
     float traversal_cost = 1.0f;
     float intersection_cost = 1.0f;
+    /// Primitives tested together by one packet test (1..max_leaf_size): the SAH charges a
+    /// leaf of n primitives ceil(n / leaf_block) intersections (Embree's block cost for its
+    /// 4-wide triangle leaves), so leaves fill up to whole packets.
+    std::uint32_t leaf_block = 1;
     /// Subtrees with more primitives than this are built as parallel tasks.
     std::uint32_t parallel_threshold = 4096;
     /// Below this binary depth (clamped to 48) splits become object medians, which bounds the
@@ -63,6 +68,7 @@ public:
         : refs_(refs), nodes_(nodes), opt_(o), exec_(exec) {
         opt_.max_leaf_size = std::clamp<std::uint32_t>(opt_.max_leaf_size, 1, kMaxLeafSize);
         opt_.bin_count = std::clamp<std::uint32_t>(opt_.bin_count, 2, kMaxBins);
+        opt_.leaf_block = std::clamp<std::uint32_t>(opt_.leaf_block, 1, opt_.max_leaf_size);
         opt_.max_depth = std::min<std::uint32_t>(opt_.max_depth, 48);
     }
 
@@ -76,7 +82,7 @@ public:
         Split s;
         if (n > 1) s = depth < opt_.max_depth ? find_sah_split(begin, end, box, cbox) : Split{};
         if (n <= opt_.max_leaf_size &&
-            (n == 1 || !s.valid || s.cost >= opt_.intersection_cost * float(n))) {
+            (n == 1 || !s.valid || s.cost >= opt_.intersection_cost * blocks(n))) {
             nd.leaf = true;
             nd.a = begin;
             nd.b = n;
@@ -111,6 +117,9 @@ public:
 
 private:
     static constexpr std::uint32_t kMaxBins = 64;
+
+    /// Packet tests needed for n primitives.
+    float blocks(std::uint32_t n) const { return float((n + opt_.leaf_block - 1) / opt_.leaf_block); }
 
     struct Split {
         bool valid = false;
@@ -167,7 +176,7 @@ private:
             for (std::uint32_t k = nb - 1; k > 0; --k) {
                 acc.extend(bins[a][k].box);
                 cnt += bins[a][k].count;
-                right_cost[k] = float(acc.half_area()) * float(cnt);
+                right_cost[k] = float(acc.half_area()) * blocks(cnt);
             }
             acc = {};
             cnt = 0;
@@ -176,7 +185,7 @@ private:
                 cnt += bins[a][k - 1].count;
                 if (cnt == 0 || cnt == end - begin) continue;
                 const float cost = opt_.traversal_cost + opt_.intersection_cost * inv_area *
-                                                             (float(acc.half_area()) * float(cnt) + right_cost[k]);
+                                                             (float(acc.half_area()) * blocks(cnt) + right_cost[k]);
                 if (cost < best.cost) {
                     best.valid = true;
                     best.cost = cost;

@@ -14,23 +14,18 @@
 
 #include "ararat/core/math.hpp"
 #include "ararat/core/ray.hpp"
+#include "ararat/core/simd.hpp"
 
 namespace ararat::accel {
 
-/// Children per node. 4 = one SSE register of floats; measured against 8 on the reference
-/// machine (tests/bench/README.md).
-inline constexpr int kBvhWidth = 4;
+/// Children per node. 8 = one AVX register of floats (SSE-only builds split it in two);
+/// with packet leaves 8 beat 4 by 1.2-1.4x on 10^4..10^5 triangles and equalled it on 10^6
+/// (tests/bench/README.md), as in Embree's choice of BVH8 on AVX machines.
+inline constexpr int kBvhWidth = 8;
 
-namespace detail {
-template <class T, int W>
-struct SimdOf {
-    typedef T type __attribute__((vector_size(sizeof(T) * W)));
-};
-}  // namespace detail
-
-/// W lanes of T (a GCC/Clang vector type: element-wise arithmetic, comparisons and ?:).
+/// kBvhWidth lanes of T (see ararat/core/simd.hpp).
 template <class T, int W = kBvhWidth>
-using Simd = typename detail::SimdOf<T, W>::type;
+using Simd = ararat::Simd<T, W>;
 
 /// Child reference: an inner node index, or a leaf (bit 31) with a primitive count in bits
 /// 27..30 (0 = empty slot) and the first position in Bvh's primitive-index array in bits 0..26.
@@ -46,36 +41,30 @@ constexpr NodeRef make_leaf(std::uint32_t first, std::uint32_t count) {
 }
 inline constexpr NodeRef kEmptySlot = kLeafBit;  ///< a leaf of 0 primitives with an empty box
 
-/// Rows of BvhNode::q.
+/// Rows of BvhNode::b.
 enum BoundsRow : int { kLoX = 0, kHiX, kLoY, kHiY, kLoZ, kHiZ };
 
-/// kBvhWidth children with quantised boxes (as in Ylitie, Karras & Laine 2017, "Efficient
-/// incoherent ray traversal on GPUs through compressed wide BVHs", §3.1, 8 bits per plane):
-/// plane = origin[axis] + q * scale[axis], scale a power of two so that q * scale is exact and
-/// the sum rounds once, and every q chosen by the builder so that the plane computed that way
-/// lies outside the child's exact box (never inside: conservative whatever the rounding).
-/// Unused slots have the inverted box q_lo = 255, q_hi = 0 and the reference kEmptySlot (a leaf
-/// of no primitives, so a ray that still "enters" one through a degenerate scale does nothing).
-/// 64 bytes in float: one cache line per node.
+/// kBvhWidth children with their boxes in float, one row per box plane (the builder's boxes
+/// exactly: no rounding, so nothing can be lost). Unused slots have the inverted box
+/// lo = +inf, hi = -inf (no ray enters it) and the reference kEmptySlot. (6 x 8 + 8) x 4 =
+/// 224 bytes, padded to four cache lines. These replaced quantised 8-bit planes (after Ylitie
+/// et al. 2017): once leaves hold packets of four triangles the nodes are few, and float
+/// nodes measured faster at 10^4..10^6 triangles (no dequantisation in the latency chain of
+/// each node visit; tests/bench/README.md).
 struct alignas(64) BvhNode {
-    Real origin[3];
-    Real scale[3];
-    std::uint8_t q[6][kBvhWidth];
+    Real b[6][kBvhWidth];
     NodeRef child[kBvhWidth];
 
-    /// The plane of row `row` for slot s as traversal computes it.
-    Real plane(int row, int s) const {
-        return origin[row / 2] + Real(q[row][s]) * scale[row / 2];
-    }
-    /// Box of slot s as traversal sees it (contains the builder's box; empty slots: lo > hi).
+    /// The plane of row `row` for slot s.
+    Real plane(int row, int s) const { return b[row][s]; }
+    /// Box of slot s as traversal sees it (empty slots: lo > hi).
     Bbox3<Real> box(int s) const {
-        return {{plane(kLoX, s), plane(kLoY, s), plane(kLoZ, s)},
-                {plane(kHiX, s), plane(kHiY, s), plane(kHiZ, s)}};
+        return {{b[kLoX][s], b[kLoY][s], b[kLoZ][s]}, {b[kHiX][s], b[kHiY][s], b[kHiZ][s]}};
     }
 };
-#ifndef ARARAT_TRACE_DOUBLE
-static_assert(sizeof(BvhNode) == 64, "one cache line per node");
-#endif
+
+static_assert(sizeof(BvhNode) % 64 == 0 && sizeof(BvhNode) < 6 * kBvhWidth * sizeof(Real) + kBvhWidth * 4 + 64,
+              "nodes fill whole cache lines");
 
 /// The ray as node tests need it: origin, reciprocal direction, reciprocal direction rounded
 /// up for the far planes (Ize 2013, "Robust BVH ray traversal": multiplying the far distance
@@ -97,50 +86,6 @@ struct NodeRay {
     }
 };
 
-namespace detail {
-/// Row of 4 quantised planes as floats (exact: q <= 255). The bytes are widened by
-/// interleaving with zeros (punpcklbw, punpcklwd on SSE2) rather than by
-/// __builtin_convertvector on a byte vector, which GCC 12 scalarises. Reads 16 bytes from p
-/// (the row and what follows it in the node; only the first 4 are used), so p must point into
-/// a BvhNode's q.
-inline Simd<Real> load_row(const std::uint8_t* p) {
-    typedef std::uint8_t Bytes __attribute__((vector_size(16)));
-    typedef std::uint16_t Shorts __attribute__((vector_size(16)));
-    typedef std::int32_t Ints __attribute__((vector_size(16)));
-    Bytes b;
-    std::memcpy(&b, p, sizeof b);
-#if defined(__clang__)
-    const Bytes w8 = __builtin_shufflevector(b, Bytes{}, 0, 16, 1, 17, 2, 18, 3, 19, 4, 20, 5, 21,
-                                             6, 22, 7, 23);
-    Shorts s;
-    std::memcpy(&s, &w8, sizeof s);
-    const Shorts w16 = __builtin_shufflevector(s, Shorts{}, 0, 8, 1, 9, 2, 10, 3, 11);
-#else
-    const Bytes w8 =
-        __builtin_shuffle(b, Bytes{}, Bytes{0, 16, 1, 17, 2, 18, 3, 19, 4, 20, 5, 21, 6, 22, 7, 23});
-    Shorts s;
-    std::memcpy(&s, &w8, sizeof s);
-    const Shorts w16 = __builtin_shuffle(s, Shorts{}, Shorts{0, 8, 1, 9, 2, 10, 3, 11});
-#endif
-    Ints i;
-    std::memcpy(&i, &w16, sizeof i);  // little-endian: lane k = byte k of the row
-    return __builtin_convertvector(i, Simd<Real>);
-}
-/// Bit i set when lane i of the comparison result m is true.
-template <class M>
-inline unsigned lane_mask(const M& m) {
-#if defined(__SSE__) && !defined(ARARAT_TRACE_DOUBLE)
-    if constexpr (sizeof(M) == 16) {
-        typedef float v4sf __attribute__((vector_size(16)));
-        return unsigned(__builtin_ia32_movmskps(reinterpret_cast<v4sf>(m)));
-    }
-#endif
-    unsigned bits = 0;
-    for (int i = 0; i < int(sizeof(M) / sizeof(m[0])); ++i) bits |= unsigned(m[i] & 1) << i;
-    return bits;
-}
-}  // namespace detail
-
 /// Slab test of the ray segment [t_min, t_max] against every child box of n. Returns the
 /// mask of children entered and, in t_entry, each child's entry distance (max of t_min and
 /// the near-plane distances). NaN-safe: when dir[i] == 0 and the origin lies on a box plane,
@@ -152,9 +97,9 @@ inline unsigned lane_mask(const M& m) {
     using V = Simd<Real>;
     V t0 = V{} + t_min, t1 = V{} + t_max;
     for (int i = 0; i < 3; ++i) {
-        // the planes exactly as BvhNode::plane computes them (q * scale is exact)
-        const V pn = n.origin[i] + detail::load_row(n.q[r.near_row[i]]) * n.scale[i];
-        const V pf = n.origin[i] + detail::load_row(n.q[r.far_row[i]]) * n.scale[i];
+        V pn, pf;
+        std::memcpy(&pn, n.b[r.near_row[i]], sizeof pn);
+        std::memcpy(&pf, n.b[r.far_row[i]], sizeof pf);
         const V tn = (pn - r.org[i]) * r.inv[i];
         const V tf = (pf - r.org[i]) * r.inv_up[i];
         t0 = tn > t0 ? tn : t0;
@@ -162,7 +107,7 @@ inline unsigned lane_mask(const M& m) {
     }
     t_entry = t0;
     const auto m = t0 <= t1;
-    return detail::lane_mask(m);
+    return lane_mask(m);
 }
 
 }  // namespace ararat::accel

@@ -24,6 +24,7 @@
 #include "ararat/geometry/plane.hpp"
 #include "ararat/geometry/primitive_set.hpp"
 #include "ararat/geometry/surface.hpp"
+#include "ararat/geometry/triangle_packet.hpp"
 
 namespace ararat {
 
@@ -58,6 +59,8 @@ struct Prototype {
     int height = 0;              ///< instance levels below this prototype (0: none)
     std::size_t rendered_primitives = 0;  ///< primitives including those of all instances
     std::size_t rendered_instances = 0;   ///< instances at all levels below, expanded
+    /// Only triangles, no instances: item i of the hierarchy is triangle i (leaf order).
+    bool triangles_only = false;
 };
 
 /// What SceneGeometry::assemble takes per prototype: primitives and placed instances.
@@ -210,37 +213,68 @@ private:
                                                             : Triangle::RayShear(Ray{Vec3r(0), Vec3r(0)});
     }
 
+    /// Whether the leaf's items are all triangles (then consecutive in triangles(), since
+    /// primitives are stored in leaf order): the first one's index, else kNoPrimitive.
+    static std::uint32_t triangle_run(const Prototype& pr, const std::uint32_t* items,
+                                      std::uint32_t count) {
+        if (pr.triangles_only) return items[0];
+        const auto np = std::uint32_t(pr.primitives.size());
+        for (std::uint32_t j = 0; j < count; ++j)
+            if (items[j] >= np || pr.primitives.ref(items[j]).type() != PrimType::triangle)
+                return kNoPrimitive;
+        return pr.primitives.ref(items[0]).index();
+    }
+
     template <int D>
     bool intersect_in(std::uint32_t p, Ray& ray, TraceHit& hit, std::uint32_t* chain) const {
         const Prototype& pr = protos_[p];
         const auto np = std::uint32_t(pr.primitives.size());
         const Triangle::RayShear rs = shear_for(pr, ray);
-        return pr.bvh.intersect(ray, [&](std::uint32_t i, Ray& r) -> bool {
-            if (i < np) {
-                PrimHit h;
-                const PrimRef ref = pr.primitives.ref(i);
-                const bool found = ref.type() == PrimType::triangle
-                                       ? pr.primitives.triangles()[ref.index()].intersect(r, rs, h)
-                                       : pr.primitives.intersect(ref, r, h);
-                if (!found) return false;
-                r.t_max = h.t;
-                hit.prim_hit = h;
-                hit.prim = i;
-                hit.prototype = p;
-                hit.depth = D;
-                for (int k = 0; k < D; ++k) hit.instance[k] = chain[k];
-                return true;
+        const std::uint32_t* items = pr.bvh.primitive_indices().data();
+        auto record = [&](std::uint32_t item, const PrimHit& h, Ray& r) {
+            r.t_max = h.t;
+            hit.prim_hit = h;
+            hit.prim = item;
+            hit.prototype = p;
+            hit.depth = D;
+            for (int k = 0; k < D; ++k) hit.instance[k] = chain[k];
+        };
+        return pr.bvh.intersect_leaves(ray, [&](std::uint32_t first, std::uint32_t count, Ray& r) -> bool {
+            const std::uint32_t* it = items + first;
+            if (count > 1) {
+                const std::uint32_t t0 = triangle_run(pr, it, count);
+                if (t0 != kNoPrimitive) {
+                    PrimHit h;
+                    const int l = intersect_packet(&pr.primitives.triangles()[t0], int(count), r, rs, h);
+                    if (l < 0) return false;
+                    record(it[l], h, r);
+                    return true;
+                }
             }
-            if constexpr (D < kMaxInstanceDepth) {
-                const accel::Instance& inst = pr.instances[i - np];
-                Ray local = accel::to_local(inst, r);
-                chain[D] = i - np;
-                if (!intersect_in<D + 1>(inst.prototype, local, hit, chain)) return false;
-                r.t_max = local.t_max;
-                return true;
-            } else {
-                return false;  // assemble() rejects deeper nesting
+            bool found = false;
+            for (std::uint32_t j = 0; j < count; ++j) {
+                const std::uint32_t i = it[j];
+                if (i < np) {
+                    PrimHit h;
+                    const PrimRef ref = pr.primitives.ref(i);
+                    const bool ok = ref.type() == PrimType::triangle
+                                        ? pr.primitives.triangles()[ref.index()].intersect(r, rs, h)
+                                        : pr.primitives.intersect(ref, r, h);
+                    if (!ok) continue;
+                    record(i, h, r);
+                    found = true;
+                    continue;
+                }
+                if constexpr (D < kMaxInstanceDepth) {
+                    const accel::Instance& inst = pr.instances[i - np];
+                    Ray local = accel::to_local(inst, r);
+                    chain[D] = i - np;
+                    if (!intersect_in<D + 1>(inst.prototype, local, hit, chain)) continue;
+                    r.t_max = local.t_max;
+                    found = true;
+                }  // deeper nesting: assemble() rejects it
             }
+            return found;
         });
     }
 
@@ -249,20 +283,46 @@ private:
         const Prototype& pr = protos_[p];
         const auto np = std::uint32_t(pr.primitives.size());
         const Triangle::RayShear rs = shear_for(pr, ray);
-        return pr.bvh.occluded(ray, [&](std::uint32_t i, const Ray& r) -> bool {
-            if (i < np) {
-                const PrimRef ref = pr.primitives.ref(i);
-                return ref.type() == PrimType::triangle
-                           ? pr.primitives.triangles()[ref.index()].occluded(r, rs)
-                           : pr.primitives.occluded(ref, r);
+        const std::uint32_t* items = pr.bvh.primitive_indices().data();
+        return pr.bvh.occluded_leaves(ray, [&](std::uint32_t first, std::uint32_t count, const Ray& r) -> bool {
+            const std::uint32_t* it = items + first;
+            if (count > 1) {
+                const std::uint32_t t0 = triangle_run(pr, it, count);
+                if (t0 != kNoPrimitive)
+                    return occluded_packet(&pr.primitives.triangles()[t0], int(count), r, rs);
             }
-            if constexpr (D < kMaxInstanceDepth) {
-                const accel::Instance& inst = pr.instances[i - np];
-                return occluded_in<D + 1>(inst.prototype, accel::to_local(inst, r));
-            } else {
-                return false;
+            for (std::uint32_t j = 0; j < count; ++j) {
+                const std::uint32_t i = it[j];
+                if (i < np) {
+                    const PrimRef ref = pr.primitives.ref(i);
+                    if (ref.type() == PrimType::triangle
+                            ? pr.primitives.triangles()[ref.index()].occluded(r, rs)
+                            : pr.primitives.occluded(ref, r))
+                        return true;
+                    continue;
+                }
+                if constexpr (D < kMaxInstanceDepth) {
+                    const accel::Instance& inst = pr.instances[i - np];
+                    if (occluded_in<D + 1>(inst.prototype, accel::to_local(inst, r))) return true;
+                }
             }
+            return false;
         });
+    }
+
+    /// The build options for one prototype: with max_leaf_size == 0 (automatic, the default),
+    /// leaves of up to kTrianglePacket items charged as one packet test where most items are
+    /// triangles (tested together by intersect_packet), single-item leaves otherwise (each
+    /// primitive's own box in a wide node, ordered by the traversal).
+    static accel::BvhBuildOptions prototype_build_options(const Prototype& pr,
+                                                          const accel::BvhBuildOptions& options) {
+        accel::BvhBuildOptions o = options;
+        if (o.max_leaf_size != 0) return o;
+        const std::size_t items = pr.primitives.size() + pr.instances.size();
+        const bool packets = 2 * pr.primitives.count(PrimType::triangle) > items;
+        o.max_leaf_size = packets ? std::uint32_t(kTrianglePacket) : 1u;
+        o.leaf_block = o.max_leaf_size;
+        return o;
     }
 
     /// Rebuilds pr's primitive set and instance list in the hierarchy's leaf order and renames
@@ -352,8 +412,10 @@ SceneGeometry SceneGeometry::assemble(std::vector<PrototypeParts> parts, std::ve
     exec.parallel_for(parts.size(), [&](std::size_t b, std::size_t e) {
         for (std::size_t k = b; k < e; ++k) {
             Prototype& pr = g.protos_[k];
-            pr.bvh = accel::Bvh::build(boxes[k], options, exec);
+            pr.bvh = accel::Bvh::build(boxes[k], prototype_build_options(pr, options), exec);
             reorder_to_leaf_order(pr);
+            pr.triangles_only = pr.instances.empty() &&
+                                pr.primitives.count(PrimType::triangle) == pr.primitives.size();
         }
     });
     return g;
