@@ -1,13 +1,15 @@
-// Packet (4-lane) triangle test against the scalar watertight test it must reproduce bit for bit.
+// Packet (4-lane) triangle and disc tests against the scalar tests they must reproduce bit for bit.
 #include <array>
+#include <cmath>
 #include <bit>
 #include <cstdint>
 #include <cstring>
 #include <vector>
 
+#include "ararat/core/frame.hpp"
 #include "ararat/core/rng.hpp"
 #include "ararat/geometry/triangle.hpp"
-#include "ararat/geometry/triangle_packet.hpp"
+#include "ararat/geometry/packet.hpp"
 #include "catch.hpp"
 
 using namespace ararat;
@@ -41,20 +43,60 @@ Vec3r uniform_in(RngStream& g, Real lo, Real hi) {
             lo + (hi - lo) * Real(g.next_double())};
 }
 
+template <class Prim, class Block>
+Block block_of(const Prim* prims, int count) {
+    const Prim* p[kPacket];
+    std::uint32_t ids[kPacket];
+    for (int i = 0; i < count; ++i) {
+        p[i] = &prims[i];
+        ids[i] = std::uint32_t(100 + i);
+    }
+    return Block::make(p, ids, count);
+}
+
+/// Discs one after another, t_max lowered after each hit.
+Ref sequential(const Disc* discs, int count, Ray r) {
+    Ref out;
+    for (int i = 0; i < count; ++i) {
+        PrimHit h;
+        if (discs[i].intersect(r, h)) {
+            out.index = i;
+            out.hit = h;
+            r.t_max = h.t;
+        }
+    }
+    return out;
+}
+
 struct Tally {
     std::size_t rays = 0, hits = 0, mismatches = 0;
+    void check(const Disc* discs, int count, const Ray& r) {
+        ++rays;
+        const Ref want = sequential(discs, count, r);
+        const DiscBlock b = block_of<Disc, DiscBlock>(discs, count);
+        PrimHit got;
+        const int lane = intersect_block(b, count, r, DiscPacketRay(r), got);
+        bool ok = lane == want.index && (lane < 0 || b.item[lane] == std::uint32_t(100 + lane));
+        if (ok && lane >= 0) {
+            ++hits;
+            ok = same_bits(got.t, want.hit.t) && same_bits(got.b0, want.hit.b0);
+        }
+        ok = ok && occluded_block(b, count, r, DiscPacketRay(r)) == (want.index >= 0);
+        if (!ok) ++mismatches;
+    }
     void check(const Triangle* tris, int count, const Ray& r) {
         ++rays;
         const Ref want = sequential(tris, count, r);
+        const TriangleBlock b = block_of<Triangle, TriangleBlock>(tris, count);
         PrimHit got;
-        const int lane = intersect_packet(tris, count, r, Triangle::RayShear(r), got);
-        bool ok = lane == want.index;
+        const int lane = intersect_block(b, count, r, TrianglePacketRay(r), got);
+        bool ok = lane == want.index && (lane < 0 || b.item[lane] == std::uint32_t(100 + lane));
         if (ok && lane >= 0) {
             ++hits;
             ok = same_bits(got.t, want.hit.t) && same_bits(got.b0, want.hit.b0) &&
                  same_bits(got.b1, want.hit.b1);
         }
-        ok = ok && occluded_packet(tris, count, r, Triangle::RayShear(r)) == (want.index >= 0);
+        ok = ok && occluded_block(b, count, r, TrianglePacketRay(r)) == (want.index >= 0);
         if (!ok) {
             if (mismatches < 5)
                 UNSCOPED_INFO("count " << count << " org " << r.org.x << ' ' << r.org.y << ' ' << r.org.z
@@ -125,7 +167,8 @@ TEST_CASE("triangle packet: grid mesh hit exactly at vertices and edges is water
                         tally.check(&mesh[first], count, r);
                         if (count == 4) {
                             PrimHit h;
-                            any |= intersect_packet(&mesh[first], 4, r, Triangle::RayShear(r), h) >= 0;
+                            any |= intersect_block(block_of<Triangle, TriangleBlock>(&mesh[first], 4), 4, r,
+                                                   TrianglePacketRay(r), h) >= 0;
                         }
                     }
                 leaks += !any;
@@ -133,4 +176,35 @@ TEST_CASE("triangle packet: grid mesh hit exactly at vertices and edges is water
     CHECK(leaks == 0);
     CHECK(tally.mismatches == 0);
     CHECK(tally.hits > 100);
+}
+
+TEST_CASE("disc packet: random discs and rays, bit-identical to the scalar test", "[geometry]") {
+    RngStream g(19, 5, 0, 0);
+    Tally tally;
+    for (int trial = 0; trial < 200000; ++trial) {
+        const int count = 1 + trial % 4;
+        std::array<Disc, 4> discs;
+        for (int i = 0; i < count; ++i) {
+            Vec3r n = uniform_in(g, -1, 1);
+            if (trial % 17 == 0) n = {0, 0, 1};  // horizontal: rays in the plane, dn == 0
+            discs[std::size_t(i)] = Disc::make(uniform_in(g, -1, 1), n, Real(0.05 + 0.5 * g.next_double()));
+        }
+        if (count > 1 && trial % 7 == 0) discs[std::size_t(count - 1)] = discs[0];  // equal t
+        Ray r;
+        r.org = uniform_in(g, -3, 3);
+        const Disc& aim = discs[std::size_t(g.next_double() * count) % std::size_t(count)];
+        const Frame<Real> f = Frame<Real>::from_normal(aim.normal);
+        const Real a = Real(2 * kPi * g.next_double()), rho = aim.radius * Real(1.2 * g.next_double());
+        r.dir = aim.centre + (f.s * std::cos(a) + f.t * std::sin(a)) * rho - r.org;  // some past the rim
+        if (trial % 17 == 0) {
+            r.org.z = aim.centre.z;  // in the disc's plane
+            r.dir.z = 0;
+        }
+        if (trial % 5 == 0) r.t_max = Real(0.7 + 0.5 * g.next_double());
+        if (trial % 13 == 0) r.t_min = Real(0.9);
+        tally.check(discs.data(), count, r);
+    }
+    INFO("hits " << tally.hits << " of " << tally.rays);
+    CHECK(tally.hits > tally.rays / 3);
+    CHECK(tally.mismatches == 0);
 }

@@ -101,7 +101,7 @@ public:
     /// Union of the boxes of the primitives in the hierarchy (empty if none).
     Bbox3<Real> bounds() const { return bounds_; }
     /// Number of primitives referenced (boxes that were not empty or non-finite).
-    std::size_t primitive_count() const { return prim_index_.size(); }
+    std::size_t primitive_count() const { return prim_index_.empty() ? prim_count_ : prim_index_.size(); }
     std::size_t node_count() const { return nodes_.size(); }
     /// Number of wide nodes on the longest root-to-leaf path.
     int depth() const { return depth_; }
@@ -114,6 +114,20 @@ public:
     /// and statistics.
     std::span<const BvhNode> nodes() const { return nodes_; }
     std::span<const std::uint32_t> primitive_indices() const { return prim_index_; }
+
+    /// Gives every leaf a payload number: leaf refs become (f(first, count), count), where
+    /// [first, first + count) were the leaf's positions in primitive_indices(), visited in
+    /// node order; then drops the index array. For callers that store each leaf's primitives
+    /// as one packet: afterwards the per-primitive queries are meaningless and the *_leaves
+    /// queries pass the payload number as `first`. f must return at most kMaxLeafFirst.
+    template <class F>
+    void renumber_leaves(F&& f) {
+        for (BvhNode& n : nodes_)
+            for (NodeRef& c : n.child)
+                if (is_leaf(c) && leaf_count(c) != 0) c = make_leaf(f(leaf_first(c), leaf_count(c)), leaf_count(c));
+        prim_count_ = prim_index_.size();
+        prim_index_ = {};
+    }
 
     /// Renames every primitive index p in the leaves to new_index[p] (e.g. after the caller
     /// reordered its primitives into leaf order for locality). new_index covers the input span.
@@ -135,6 +149,12 @@ private:
         }
         n.child[slot] = ref;
     }
+    /// Starts loading every cache line of inner node r (a GCC/Clang builtin: no header).
+    void prefetch_node(NodeRef r) const {
+        if (is_leaf(r)) return;
+        const char* p = reinterpret_cast<const char*>(&nodes_[r]);
+        for (std::size_t k = 0; k < sizeof(BvhNode); k += 64) __builtin_prefetch(p + k);
+    }
     std::uint32_t new_node() {
         BvhNode n;
         std::memset(static_cast<void*>(&n), 0, sizeof n);  // padding too: trees compare bytewise
@@ -151,6 +171,7 @@ private:
 
     std::vector<BvhNode> nodes_;
     std::vector<std::uint32_t> prim_index_;
+    std::size_t prim_count_ = 0;  ///< after renumber_leaves
     Bbox3<Real> bounds_;
     int depth_ = 0;
 };
@@ -266,14 +287,31 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf) const {
                     ref = n.child[first];
                     continue;
                 }
-                // Several: push all, sort the pushed run by decreasing entry (nearest on top).
+                const int second = std::countr_zero(mask);
+                mask &= mask - 1;
+                if (mask == 0) {  // two children: push the farther, go to the nearer
+                    NodeRef near = n.child[first], far = n.child[second];
+                    Real d_far = t_entry[second];
+                    if constexpr (Closest) {
+                        if (t_entry[second] < t_entry[first]) {
+                            std::swap(near, far);
+                            d_far = t_entry[first];
+                        }
+                    }
+                    prefetch_node(far);
+                    stack[sp++] = {far, d_far};
+                    ref = near;
+                    continue;
+                }
+                // More: push all, sort the pushed run by decreasing entry (nearest on top).
                 const int base = sp;
                 auto push = [&](int i) {
                     const NodeRef c = n.child[i];
-                    if (!is_leaf(c)) __builtin_prefetch(&nodes_[c]);  // no header: a GCC/Clang builtin
+                    prefetch_node(c);
                     stack[sp++] = {c, t_entry[i]};
                 };
                 push(first);
+                push(second);
                 do {
                     const int i = std::countr_zero(mask);
                     mask &= mask - 1;

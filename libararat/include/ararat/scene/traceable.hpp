@@ -24,7 +24,7 @@
 #include "ararat/geometry/plane.hpp"
 #include "ararat/geometry/primitive_set.hpp"
 #include "ararat/geometry/surface.hpp"
-#include "ararat/geometry/triangle_packet.hpp"
+#include "ararat/geometry/packet.hpp"
 
 namespace ararat {
 
@@ -59,8 +59,15 @@ struct Prototype {
     int height = 0;              ///< instance levels below this prototype (0: none)
     std::size_t rendered_primitives = 0;  ///< primitives including those of all instances
     std::size_t rendered_instances = 0;   ///< instances at all levels below, expanded
-    /// Only triangles, no instances: item i of the hierarchy is triangle i (leaf order).
-    bool triangles_only = false;
+    /// Homogeneous prototypes (only triangles or only discs, no instances) keep each leaf's
+    /// primitives as one packet (geometry/packet.hpp); the leaves then name packets.
+    enum class Packing : std::uint8_t { none, triangles, discs };
+    Packing packing = Packing::none;
+    std::vector<TriangleBlock> triangle_blocks;
+    std::vector<DiscBlock> disc_blocks;
+    std::size_t packet_bytes() const {
+        return triangle_blocks.capacity() * sizeof(TriangleBlock) + disc_blocks.capacity() * sizeof(DiscBlock);
+    }
 };
 
 /// What SceneGeometry::assemble takes per prototype: primitives and placed instances.
@@ -195,42 +202,20 @@ public:
         std::size_t n = protos_.capacity() * sizeof(Prototype) + planes_.capacity() * sizeof(Plane);
         for (const auto& p : protos_)
             n += p.primitives.memory_bytes() + p.instances.capacity() * sizeof(accel::Instance) +
-                 p.bvh.memory_bytes();
+                 p.bvh.memory_bytes() + p.packet_bytes();
         return n;
     }
-    /// Bytes of the hierarchies alone.
+    /// Bytes of the hierarchies alone (nodes, leaf indices and leaf packets).
     std::size_t hierarchy_bytes() const {
         std::size_t n = 0;
-        for (const auto& p : protos_) n += p.bvh.memory_bytes();
+        for (const auto& p : protos_) n += p.bvh.memory_bytes() + p.packet_bytes();
         return n;
     }
 
 private:
-    /// The triangle test's per-ray constants, once per ray and prototype level (skipped, i.e.
-    /// invalid, when the prototype holds no triangles).
-    static Triangle::RayShear shear_for(const Prototype& pr, const Ray& ray) {
-        return pr.primitives.count(PrimType::triangle) != 0 ? Triangle::RayShear(ray)
-                                                            : Triangle::RayShear(Ray{Vec3r(0), Vec3r(0)});
-    }
-
-    /// Whether the leaf's items are all triangles (then consecutive in triangles(), since
-    /// primitives are stored in leaf order): the first one's index, else kNoPrimitive.
-    static std::uint32_t triangle_run(const Prototype& pr, const std::uint32_t* items,
-                                      std::uint32_t count) {
-        if (pr.triangles_only) return items[0];
-        const auto np = std::uint32_t(pr.primitives.size());
-        for (std::uint32_t j = 0; j < count; ++j)
-            if (items[j] >= np || pr.primitives.ref(items[j]).type() != PrimType::triangle)
-                return kNoPrimitive;
-        return pr.primitives.ref(items[0]).index();
-    }
-
     template <int D>
     bool intersect_in(std::uint32_t p, Ray& ray, TraceHit& hit, std::uint32_t* chain) const {
         const Prototype& pr = protos_[p];
-        const auto np = std::uint32_t(pr.primitives.size());
-        const Triangle::RayShear rs = shear_for(pr, ray);
-        const std::uint32_t* items = pr.bvh.primitive_indices().data();
         auto record = [&](std::uint32_t item, const PrimHit& h, Ray& r) {
             r.t_max = h.t;
             hit.prim_hit = h;
@@ -239,88 +224,144 @@ private:
             hit.depth = D;
             for (int k = 0; k < D; ++k) hit.instance[k] = chain[k];
         };
-        return pr.bvh.intersect_leaves(ray, [&](std::uint32_t first, std::uint32_t count, Ray& r) -> bool {
-            const std::uint32_t* it = items + first;
-            if (count > 1) {
-                const std::uint32_t t0 = triangle_run(pr, it, count);
-                if (t0 != kNoPrimitive) {
-                    PrimHit h;
-                    const int l = intersect_packet(&pr.primitives.triangles()[t0], int(count), r, rs, h);
-                    if (l < 0) return false;
-                    record(it[l], h, r);
-                    return true;
-                }
+        if (pr.packing == Prototype::Packing::triangles) {
+            const TrianglePacketRay prs(ray);
+            return pr.bvh.intersect_leaves(ray, [&](std::uint32_t block, std::uint32_t count, Ray& r)
+                                                    __attribute__((always_inline)) -> bool {
+                const TriangleBlock& b = pr.triangle_blocks[block];
+                PrimHit h;
+                const int l = intersect_block(b, int(count), r, prs, h);
+                if (l < 0) return false;
+                record(b.item[l], h, r);
+                return true;
+            });
+        }
+        if (pr.packing == Prototype::Packing::discs) {
+            const DiscPacketRay dr(ray);
+            return pr.bvh.intersect_leaves(ray, [&](std::uint32_t block, std::uint32_t count, Ray& r)
+                                                    __attribute__((always_inline)) -> bool {
+                const DiscBlock& b = pr.disc_blocks[block];
+                PrimHit h;
+                const int l = intersect_block(b, int(count), r, dr, h);
+                if (l < 0) return false;
+                record(b.item[l], h, r);
+                return true;
+            });
+        }
+        const auto np = std::uint32_t(pr.primitives.size());
+        const Triangle::RayShear rs = shear_for(pr, ray);
+        return pr.bvh.intersect(ray, [&](std::uint32_t i, Ray& r) -> bool {
+            if (i < np) {
+                PrimHit h;
+                const PrimRef ref = pr.primitives.ref(i);
+                const bool found = ref.type() == PrimType::triangle
+                                       ? pr.primitives.triangles()[ref.index()].intersect(r, rs, h)
+                                       : pr.primitives.intersect(ref, r, h);
+                if (!found) return false;
+                record(i, h, r);
+                return true;
             }
-            bool found = false;
-            for (std::uint32_t j = 0; j < count; ++j) {
-                const std::uint32_t i = it[j];
-                if (i < np) {
-                    PrimHit h;
-                    const PrimRef ref = pr.primitives.ref(i);
-                    const bool ok = ref.type() == PrimType::triangle
-                                        ? pr.primitives.triangles()[ref.index()].intersect(r, rs, h)
-                                        : pr.primitives.intersect(ref, r, h);
-                    if (!ok) continue;
-                    record(i, h, r);
-                    found = true;
-                    continue;
-                }
-                if constexpr (D < kMaxInstanceDepth) {
-                    const accel::Instance& inst = pr.instances[i - np];
-                    Ray local = accel::to_local(inst, r);
-                    chain[D] = i - np;
-                    if (!intersect_in<D + 1>(inst.prototype, local, hit, chain)) continue;
-                    r.t_max = local.t_max;
-                    found = true;
-                }  // deeper nesting: assemble() rejects it
+            if constexpr (D < kMaxInstanceDepth) {
+                const accel::Instance& inst = pr.instances[i - np];
+                Ray local = accel::to_local(inst, r);
+                chain[D] = i - np;
+                if (!intersect_in<D + 1>(inst.prototype, local, hit, chain)) return false;
+                r.t_max = local.t_max;
+                return true;
+            } else {
+                return false;  // assemble() rejects deeper nesting
             }
-            return found;
         });
     }
 
     template <int D>
     bool occluded_in(std::uint32_t p, const Ray& ray) const {
         const Prototype& pr = protos_[p];
+        if (pr.packing == Prototype::Packing::triangles) {
+            const TrianglePacketRay prs(ray);
+            return pr.bvh.occluded_leaves(ray, [&](std::uint32_t block, std::uint32_t count, const Ray& r)
+                                                   __attribute__((always_inline)) -> bool {
+                return occluded_block(pr.triangle_blocks[block], int(count), r, prs);
+            });
+        }
+        if (pr.packing == Prototype::Packing::discs) {
+            const DiscPacketRay dr(ray);
+            return pr.bvh.occluded_leaves(ray, [&](std::uint32_t block, std::uint32_t count, const Ray& r)
+                                                   __attribute__((always_inline)) -> bool {
+                return occluded_block(pr.disc_blocks[block], int(count), r, dr);
+            });
+        }
         const auto np = std::uint32_t(pr.primitives.size());
         const Triangle::RayShear rs = shear_for(pr, ray);
-        const std::uint32_t* items = pr.bvh.primitive_indices().data();
-        return pr.bvh.occluded_leaves(ray, [&](std::uint32_t first, std::uint32_t count, const Ray& r) -> bool {
-            const std::uint32_t* it = items + first;
-            if (count > 1) {
-                const std::uint32_t t0 = triangle_run(pr, it, count);
-                if (t0 != kNoPrimitive)
-                    return occluded_packet(&pr.primitives.triangles()[t0], int(count), r, rs);
+        return pr.bvh.occluded(ray, [&](std::uint32_t i, const Ray& r) -> bool {
+            if (i < np) {
+                const PrimRef ref = pr.primitives.ref(i);
+                return ref.type() == PrimType::triangle
+                           ? pr.primitives.triangles()[ref.index()].occluded(r, rs)
+                           : pr.primitives.occluded(ref, r);
             }
-            for (std::uint32_t j = 0; j < count; ++j) {
-                const std::uint32_t i = it[j];
-                if (i < np) {
-                    const PrimRef ref = pr.primitives.ref(i);
-                    if (ref.type() == PrimType::triangle
-                            ? pr.primitives.triangles()[ref.index()].occluded(r, rs)
-                            : pr.primitives.occluded(ref, r))
-                        return true;
-                    continue;
-                }
-                if constexpr (D < kMaxInstanceDepth) {
-                    const accel::Instance& inst = pr.instances[i - np];
-                    if (occluded_in<D + 1>(inst.prototype, accel::to_local(inst, r))) return true;
-                }
+            if constexpr (D < kMaxInstanceDepth) {
+                const accel::Instance& inst = pr.instances[i - np];
+                return occluded_in<D + 1>(inst.prototype, accel::to_local(inst, r));
+            } else {
+                return false;
             }
-            return false;
+        });
+    }
+
+    /// The triangle test's per-ray constants, once per ray and prototype level (skipped, i.e.
+    /// invalid, when the prototype holds no triangles).
+    static Triangle::RayShear shear_for(const Prototype& pr, const Ray& ray) {
+        return pr.primitives.count(PrimType::triangle) != 0 ? Triangle::RayShear(ray)
+                                                            : Triangle::RayShear(Ray{Vec3r(0), Vec3r(0)});
+    }
+
+    /// Which packing a prototype's primitives allow (see Prototype::packing).
+    static Prototype::Packing packing_of(const Prototype& pr) {
+        const std::size_t n = pr.primitives.size();
+        if (!pr.instances.empty() || n == 0) return Prototype::Packing::none;
+        if (pr.primitives.count(PrimType::triangle) == n) return Prototype::Packing::triangles;
+        if (pr.primitives.count(PrimType::disc) == n) return Prototype::Packing::discs;
+        return Prototype::Packing::none;
+    }
+
+    /// Stores every leaf of a homogeneous prototype as one packet and renumbers the leaves to
+    /// name their packets (after reorder_to_leaf_order: item i is primitive i).
+    static void pack_leaves(Prototype& pr) {
+        pr.packing = packing_of(pr);
+        if (pr.packing == Prototype::Packing::none) return;
+        const auto items = pr.bvh.primitive_indices();
+        const auto& set = pr.primitives;
+        std::size_t leaves = 0;
+        for (const auto& n : pr.bvh.nodes())
+            for (auto c : n.child) leaves += accel::is_leaf(c) && accel::leaf_count(c) != 0;
+        if (pr.packing == Prototype::Packing::triangles) pr.triangle_blocks.reserve(leaves);
+        else pr.disc_blocks.reserve(leaves);
+        std::vector<std::uint32_t> ids(accel::kMaxLeafSize);
+        pr.bvh.renumber_leaves([&](std::uint32_t first, std::uint32_t count) -> std::uint32_t {
+            for (std::uint32_t j = 0; j < count; ++j) ids[j] = items[first + j];
+            if (pr.packing == Prototype::Packing::triangles) {
+                const Triangle* t[kPacket];
+                for (std::uint32_t j = 0; j < count; ++j) t[j] = &set.triangles()[set.ref(ids[j]).index()];
+                pr.triangle_blocks.push_back(TriangleBlock::make(t, ids.data(), int(count)));
+                return std::uint32_t(pr.triangle_blocks.size() - 1);
+            }
+            const Disc* d[kPacket];
+            for (std::uint32_t j = 0; j < count; ++j) d[j] = &set.discs()[set.ref(ids[j]).index()];
+            pr.disc_blocks.push_back(DiscBlock::make(d, ids.data(), int(count)));
+            return std::uint32_t(pr.disc_blocks.size() - 1);
         });
     }
 
     /// The build options for one prototype: with max_leaf_size == 0 (automatic, the default),
-    /// leaves of up to kTrianglePacket items charged as one packet test where most items are
-    /// triangles (tested together by intersect_packet), single-item leaves otherwise (each
-    /// primitive's own box in a wide node, ordered by the traversal).
+    /// leaves of up to kPacket primitives charged as one packet test for homogeneous prototypes
+    /// (see Prototype::packing), single-item leaves otherwise (each primitive's own box in a
+    /// wide node, ordered by the traversal).
     static accel::BvhBuildOptions prototype_build_options(const Prototype& pr,
                                                           const accel::BvhBuildOptions& options) {
         accel::BvhBuildOptions o = options;
         if (o.max_leaf_size != 0) return o;
-        const std::size_t items = pr.primitives.size() + pr.instances.size();
-        const bool packets = 2 * pr.primitives.count(PrimType::triangle) > items;
-        o.max_leaf_size = packets ? std::uint32_t(kTrianglePacket) : 1u;
+        o.max_leaf_size = packing_of(pr) != Prototype::Packing::none ? std::uint32_t(kPacket) : 1u;
         o.leaf_block = o.max_leaf_size;
         return o;
     }
@@ -414,8 +455,7 @@ SceneGeometry SceneGeometry::assemble(std::vector<PrototypeParts> parts, std::ve
             Prototype& pr = g.protos_[k];
             pr.bvh = accel::Bvh::build(boxes[k], prototype_build_options(pr, options), exec);
             reorder_to_leaf_order(pr);
-            pr.triangles_only = pr.instances.empty() &&
-                                pr.primitives.count(PrimType::triangle) == pr.primitives.size();
+            if (options.max_leaf_size == 0 || options.max_leaf_size <= std::uint32_t(kPacket)) pack_leaves(pr);
         }
     });
     return g;
