@@ -307,3 +307,55 @@ TEST_CASE("bvh: parallel build gives the same tree as the serial build", "[accel
         for (auto ref : n.child) slots += ref != accel::kEmptySlot;
     CHECK(double(slots) / double(a.node_count() * accel::kBvhWidth) > (accel::kBvhWidth == 4 ? 0.7 : 0.55));
 }
+
+TEST_CASE("bvh: renumbered leaves (packets) give the brute-force hits through the leaf queries", "[accel]") {
+    const Prims p = random_prims(1500, 3000, 41, 6.0);
+    const auto boxes = p.boxes();
+    accel::BvhBuildOptions o;
+    o.max_leaf_size = 4;
+    o.leaf_block = 4;
+    accel::Bvh bvh = accel::Bvh::build(boxes, o);
+    // Payload k = the items of the k-th leaf renumbered, in the order renumber_leaves visits them.
+    std::vector<std::vector<std::uint32_t>> payload;
+    const auto items = bvh.primitive_indices();
+    std::vector<std::uint32_t> copy(items.begin(), items.end());
+    bvh.renumber_leaves([&](std::uint32_t first, std::uint32_t count) {
+        payload.emplace_back(copy.begin() + first, copy.begin() + first + count);
+        return std::uint32_t(payload.size() - 1);
+    });
+    CHECK(bvh.primitive_indices().empty());
+    CHECK(bvh.primitive_count() == p.size());
+    std::size_t in_payload = 0;
+    for (const auto& v : payload) in_payload += v.size();
+    CHECK(in_payload == p.size());
+    std::size_t mismatches = 0, hits = 0;
+    for (const Ray& r0 : hard_rays(boxes, bounds_of(boxes), 20000, 43)) {
+        Ray rb = r0;
+        bool brute = false;
+        for (std::uint32_t i = 0; i < p.size(); ++i) {
+            PrimHit h;
+            if (p.hit(i, rb, h)) { rb.t_max = h.t; brute = true; }
+        }
+        Ray rt = r0;
+        const bool found = bvh.intersect_leaves(rt, [&](std::uint32_t k, std::uint32_t count, Ray& r) {
+            REQUIRE(count == payload[k].size());
+            bool f = false;
+            for (std::uint32_t i : payload[k]) {
+                PrimHit h;
+                if (p.hit(i, r, h)) { r.t_max = h.t; f = true; }
+            }
+            return f;
+        });
+        const bool occ = bvh.occluded_leaves(r0, [&](std::uint32_t k, std::uint32_t, const Ray& r) {
+            for (std::uint32_t i : payload[k]) {
+                PrimHit h;
+                if (p.hit(i, r, h)) return true;
+            }
+            return false;
+        });
+        hits += brute;
+        if (found != brute || (found && rt.t_max != rb.t_max) || occ != brute) ++mismatches;
+    }
+    CHECK(hits > 1000);
+    CHECK(mismatches == 0);
+}
