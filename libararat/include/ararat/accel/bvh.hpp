@@ -270,6 +270,8 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf) const {
     // whose computed entry rounds just past a primitive's computed t is still opened.
     constexpr Real kPad = Real(1) + Real(32) * kMachineEps<Real>;
     Real t_cull = ray.t_max * kPad;
+    Simd<Real> t_cull_v = Simd<Real>{} + t_cull;
+    const BvhNode* const nodes = nodes_.data();
     bool hit = false;
     NodeRef ref = 0;
     for (;;) {
@@ -278,8 +280,8 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf) const {
             bvh_stats().nodes.fetch_add(1, std::memory_order_relaxed);
 #endif
             Simd<Real> t_entry;
-            unsigned mask = intersect_children(nodes_[ref], nr, ray.t_min, t_cull, t_entry);
-            const BvhNode& n = nodes_[ref];
+            const BvhNode& n = nodes[ref];
+            unsigned mask = intersect_children(n, nr, t_cull_v, t_entry);
             if (mask != 0) {
                 const int first = std::countr_zero(mask);
                 mask &= mask - 1;
@@ -338,6 +340,7 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf) const {
                 if constexpr (!Closest) return true;
                 hit = true;
                 t_cull = ray.t_max * kPad;
+                t_cull_v = Simd<Real>{} + t_cull;
             }
         }
         // Pop the next candidate that may still hold a closer hit.

@@ -9,6 +9,7 @@
 /// "near" plane of an axis depends only on the sign of the ray direction on that axis, so it
 /// is chosen once per ray (as in Embree's node_intersector1.h) and never per node.
 #include <bit>
+#include <cstddef>
 #include <cstdint>
 #include <cstring>
 
@@ -72,34 +73,40 @@ static_assert(sizeof(BvhNode) % 64 == 0 && sizeof(BvhNode) < 6 * kBvhWidth * siz
 /// for the ray's octant.
 struct NodeRay {
     Simd<Real> org[3], inv[3], inv_up[3];
-    int near_row[3], far_row[3];
+    Simd<Real> t_min;
+    /// Byte offsets of the near and far rows within a node (row * sizeof row).
+    std::size_t near_off[3], far_off[3];
 
     explicit NodeRay(const Ray& r) {
         const RayPrecomp<Real> p(r);
+        constexpr std::size_t row = sizeof(Real) * kBvhWidth;
         for (int i = 0; i < 3; ++i) {
             org[i] = Simd<Real>{} + r.org[i];
             inv[i] = Simd<Real>{} + p.inv_dir[i];
             inv_up[i] = Simd<Real>{} + p.inv_dir_up[i];
-            near_row[i] = 2 * i + int(p.octant[i]);
-            far_row[i] = 2 * i + 1 - int(p.octant[i]);
+            near_off[i] = std::size_t(2 * i + int(p.octant[i])) * row;
+            far_off[i] = std::size_t(2 * i + 1 - int(p.octant[i])) * row;
         }
+        t_min = Simd<Real>{} + r.t_min;
     }
 };
 
-/// Slab test of the ray segment [t_min, t_max] against every child box of n. Returns the
+/// Slab test of the ray segment [r.t_min, t_max] (t_max in every lane) against every child box of n. Returns the
 /// mask of children entered and, in t_entry, each child's entry distance (max of t_min and
 /// the near-plane distances). NaN-safe: when dir[i] == 0 and the origin lies on a box plane,
 /// (plane - org) * inf is NaN; every max/min below keeps its other operand then (a
 /// comparison with NaN is false), so that axis is treated as unbounded: conservative.
 /// Always inlined: GCC 12 otherwise calls it and spills the traversal state around every node.
-[[gnu::always_inline]] inline unsigned intersect_children(const BvhNode& n, const NodeRay& r, Real t_min, Real t_max,
-                                   Simd<Real>& t_entry) {
+[[gnu::always_inline]] inline unsigned intersect_children(const BvhNode& n, const NodeRay& r,
+                                                           const Simd<Real>& t_max, Simd<Real>& t_entry) {
     using V = Simd<Real>;
-    V t0 = V{} + t_min, t1 = V{} + t_max;
+    static_assert(offsetof(BvhNode, b) == 0, "rows at the start of the node");
+    const auto* base = reinterpret_cast<const unsigned char*>(&n);
+    V t0 = r.t_min, t1 = t_max;
     for (int i = 0; i < 3; ++i) {
         V pn, pf;
-        std::memcpy(&pn, n.b[r.near_row[i]], sizeof pn);
-        std::memcpy(&pf, n.b[r.far_row[i]], sizeof pf);
+        std::memcpy(&pn, base + r.near_off[i], sizeof pn);
+        std::memcpy(&pf, base + r.far_off[i], sizeof pf);
         const V tn = (pn - r.org[i]) * r.inv[i];
         const V tf = (pf - r.org[i]) * r.inv_up[i];
         t0 = tn > t0 ? tn : t0;
