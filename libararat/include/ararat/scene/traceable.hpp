@@ -159,8 +159,14 @@ public:
             local = accel::to_local(*chain[k], local);
             p = chain[k]->prototype;
         }
-        const PrimitiveSet& ps = protos_[p].primitives;
-        SurfaceRecord s = ps.surface(ps.ref(hit.prim), local, hit.prim_hit);
+        const Prototype& pr = protos_[p];
+        const PrimitiveSet& ps = pr.primitives;
+        // Packed prototypes hold one type in leaf order: primitive i is element i of its array
+        // (no look-up in the reference array, which would be one more cache miss per hit).
+        const PrimRef ref = pr.packing == Prototype::Packing::triangles ? PrimRef::make(PrimType::triangle, hit.prim)
+                            : pr.packing == Prototype::Packing::discs   ? PrimRef::make(PrimType::disc, hit.prim)
+                                                                        : ps.ref(hit.prim);
+        SurfaceRecord s = ps.surface(ref, local, hit.prim_hit);
         for (std::uint32_t k = hit.depth; k-- > 0;) s = to_world(*chain[k], s);
         return s;
     }
