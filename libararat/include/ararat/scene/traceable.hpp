@@ -230,30 +230,20 @@ private:
             hit.depth = D;
             for (int k = 0; k < D; ++k) hit.instance[k] = chain[k];
         };
-        if (pr.packing == Prototype::Packing::triangles) {
-            const TrianglePacketRay prs(ray);
+        // Packed prototypes: one packet test per leaf (blocks: TriangleBlock or DiscBlock).
+        auto packed = [&](const auto& blocks, const auto& packet_ray) {
             return pr.bvh.intersect_leaves(ray, [&](std::uint32_t block, std::uint32_t count, Ray& r)
                                                     __attribute__((always_inline)) -> bool {
-                const TriangleBlock& b = pr.triangle_blocks[block];
+                const auto& b = blocks[block];
                 PrimHit h;
-                const int l = intersect_block(b, int(count), r, prs, h);
+                const int l = intersect_block(b, int(count), r, packet_ray, h);
                 if (l < 0) return false;
                 record(b.item[l], h, r);
                 return true;
             });
-        }
-        if (pr.packing == Prototype::Packing::discs) {
-            const DiscPacketRay dr(ray);
-            return pr.bvh.intersect_leaves(ray, [&](std::uint32_t block, std::uint32_t count, Ray& r)
-                                                    __attribute__((always_inline)) -> bool {
-                const DiscBlock& b = pr.disc_blocks[block];
-                PrimHit h;
-                const int l = intersect_block(b, int(count), r, dr, h);
-                if (l < 0) return false;
-                record(b.item[l], h, r);
-                return true;
-            });
-        }
+        };
+        if (pr.packing == Prototype::Packing::triangles) return packed(pr.triangle_blocks, TrianglePacketRay(ray));
+        if (pr.packing == Prototype::Packing::discs) return packed(pr.disc_blocks, DiscPacketRay(ray));
         const auto np = std::uint32_t(pr.primitives.size());
         const Triangle::RayShear rs = shear_for(pr, ray);
         return pr.bvh.intersect(ray, [&](std::uint32_t i, Ray& r) -> bool {
@@ -283,20 +273,14 @@ private:
     template <int D>
     bool occluded_in(std::uint32_t p, const Ray& ray) const {
         const Prototype& pr = protos_[p];
-        if (pr.packing == Prototype::Packing::triangles) {
-            const TrianglePacketRay prs(ray);
+        auto packed = [&](const auto& blocks, const auto& packet_ray) {
             return pr.bvh.occluded_leaves(ray, [&](std::uint32_t block, std::uint32_t count, const Ray& r)
                                                    __attribute__((always_inline)) -> bool {
-                return occluded_block(pr.triangle_blocks[block], int(count), r, prs);
+                return occluded_block(blocks[block], int(count), r, packet_ray);
             });
-        }
-        if (pr.packing == Prototype::Packing::discs) {
-            const DiscPacketRay dr(ray);
-            return pr.bvh.occluded_leaves(ray, [&](std::uint32_t block, std::uint32_t count, const Ray& r)
-                                                   __attribute__((always_inline)) -> bool {
-                return occluded_block(pr.disc_blocks[block], int(count), r, dr);
-            });
-        }
+        };
+        if (pr.packing == Prototype::Packing::triangles) return packed(pr.triangle_blocks, TrianglePacketRay(ray));
+        if (pr.packing == Prototype::Packing::discs) return packed(pr.disc_blocks, DiscPacketRay(ray));
         const auto np = std::uint32_t(pr.primitives.size());
         const Triangle::RayShear rs = shear_for(pr, ray);
         return pr.bvh.occluded(ray, [&](std::uint32_t i, const Ray& r) -> bool {
