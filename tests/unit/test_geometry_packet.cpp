@@ -4,6 +4,7 @@
 #include <bit>
 #include <cstdint>
 #include <cstring>
+#include <type_traits>
 #include <vector>
 
 #include "ararat/core/frame.hpp"
@@ -21,13 +22,14 @@ struct Ref {
     PrimHit hit;
 };
 
-/// Triangles one after another, t_max lowered after each hit (what a leaf loop does).
-Ref sequential(const Triangle* tris, int count, Ray r) {
-    const Triangle::RayShear rs(r);
+/// Primitives one after another with the scalar test, t_max lowered after each hit (what a
+/// leaf loop does).
+template <class Prim>
+Ref sequential(const Prim* prims, int count, Ray r) {
     Ref out;
     for (int i = 0; i < count; ++i) {
         PrimHit h;
-        if (tris[i].intersect(r, rs, h)) {
+        if (prims[i].intersect(r, h)) {
             out.index = i;
             out.hit = h;
             r.t_max = h.t;
@@ -43,60 +45,29 @@ Vec3r uniform_in(RngStream& g, Real lo, Real hi) {
             lo + (hi - lo) * Real(g.next_double())};
 }
 
-template <class Prim, class Block>
-Block block_of(const Prim* prims, int count) {
-    const Prim* p[kPacket];
-    std::uint32_t ids[kPacket];
-    for (int i = 0; i < count; ++i) {
-        p[i] = &prims[i];
-        ids[i] = std::uint32_t(100 + i);
-    }
-    return Block::make(p, ids, count);
-}
-
-/// Discs one after another, t_max lowered after each hit.
-Ref sequential(const Disc* discs, int count, Ray r) {
-    Ref out;
-    for (int i = 0; i < count; ++i) {
-        PrimHit h;
-        if (discs[i].intersect(r, h)) {
-            out.index = i;
-            out.hit = h;
-            r.t_max = h.t;
-        }
-    }
-    return out;
-}
+constexpr std::uint32_t kFirstItem = 100;
 
 struct Tally {
     std::size_t rays = 0, hits = 0, mismatches = 0;
-    void check(const Disc* discs, int count, const Ray& r) {
+    /// One packet of prims[0 .. count) against the scalar loop: same lane, item, t and
+    /// barycentrics (bit for bit), and the same occlusion answer.
+    template <class Prim>
+    void check(const Prim* prims, int count, const Ray& r) {
+        constexpr bool tri = std::is_same_v<Prim, Triangle>;
+        using Block = std::conditional_t<tri, TriangleBlock, DiscBlock>;
+        using PacketRay = std::conditional_t<tri, TrianglePacketRay, DiscPacketRay>;
         ++rays;
-        const Ref want = sequential(discs, count, r);
-        const DiscBlock b = block_of<Disc, DiscBlock>(discs, count);
+        const Ref want = sequential(prims, count, r);
+        const Block b = Block::make(prims, kFirstItem, count);
         PrimHit got;
-        const int lane = intersect_block(b, count, r, DiscPacketRay(r), got);
-        bool ok = lane == want.index && (lane < 0 || b.item[lane] == std::uint32_t(100 + lane));
-        if (ok && lane >= 0) {
-            ++hits;
-            ok = same_bits(got.t, want.hit.t) && same_bits(got.b0, want.hit.b0);
-        }
-        ok = ok && occluded_block(b, count, r, DiscPacketRay(r)) == (want.index >= 0);
-        if (!ok) ++mismatches;
-    }
-    void check(const Triangle* tris, int count, const Ray& r) {
-        ++rays;
-        const Ref want = sequential(tris, count, r);
-        const TriangleBlock b = block_of<Triangle, TriangleBlock>(tris, count);
-        PrimHit got;
-        const int lane = intersect_block(b, count, r, TrianglePacketRay(r), got);
-        bool ok = lane == want.index && (lane < 0 || b.item[lane] == std::uint32_t(100 + lane));
+        const int lane = intersect_block(b, count, r, PacketRay(r), got);
+        bool ok = lane == want.index && (lane < 0 || b.item[lane] == kFirstItem + std::uint32_t(lane));
         if (ok && lane >= 0) {
             ++hits;
             ok = same_bits(got.t, want.hit.t) && same_bits(got.b0, want.hit.b0) &&
                  same_bits(got.b1, want.hit.b1);
         }
-        ok = ok && occluded_block(b, count, r, TrianglePacketRay(r)) == (want.index >= 0);
+        ok = ok && occluded_block(b, count, r, PacketRay(r)) == (want.index >= 0);
         if (!ok) {
             if (mismatches < 5)
                 UNSCOPED_INFO("count " << count << " org " << r.org.x << ' ' << r.org.y << ' ' << r.org.z
@@ -167,7 +138,7 @@ TEST_CASE("triangle packet: grid mesh hit exactly at vertices and edges is water
                         tally.check(&mesh[first], count, r);
                         if (count == 4) {
                             PrimHit h;
-                            any |= intersect_block(block_of<Triangle, TriangleBlock>(&mesh[first], 4), 4, r,
+                            any |= intersect_block(TriangleBlock::make(&mesh[first], 0, 4), 4, r,
                                                    TrianglePacketRay(r), h) >= 0;
                         }
                     }

@@ -101,7 +101,7 @@ public:
     /// Union of the boxes of the primitives in the hierarchy (empty if none).
     Bbox3<Real> bounds() const { return bounds_; }
     /// Number of primitives referenced (boxes that were not empty or non-finite).
-    std::size_t primitive_count() const { return prim_index_.empty() ? prim_count_ : prim_index_.size(); }
+    std::size_t primitive_count() const { return prim_count_; }
     std::size_t node_count() const { return nodes_.size(); }
     /// Number of wide nodes on the longest root-to-leaf path.
     int depth() const { return depth_; }
@@ -125,7 +125,6 @@ public:
         for (BvhNode& n : nodes_)
             for (NodeRef& c : n.child)
                 if (is_leaf(c) && leaf_count(c) != 0) c = make_leaf(f(leaf_first(c), leaf_count(c)), leaf_count(c));
-        prim_count_ = prim_index_.size();
         prim_index_ = {};
     }
 
@@ -171,7 +170,7 @@ private:
 
     std::vector<BvhNode> nodes_;
     std::vector<std::uint32_t> prim_index_;
-    std::size_t prim_count_ = 0;  ///< after renumber_leaves
+    std::size_t prim_count_ = 0;  ///< kept when renumber_leaves drops prim_index_
     Bbox3<Real> bounds_;
     int depth_ = 0;
 };
@@ -194,6 +193,7 @@ Bvh Bvh::build(std::span<const Bbox3<Real>> boxes, const BvhBuildOptions& option
         cbox.extend(b.lo + b.hi);
     }
     out.bounds_ = box;
+    out.prim_count_ = refs.size();
     if (refs.empty()) return out;
     // Step 2: binary SAH tree (2n - 1 node slots; leaves hold ranges of refs).
     std::vector<detail::BinaryNode> bin(2 * refs.size() - 1);

@@ -22,7 +22,8 @@ struct BvhBuildOptions {
     /// Largest number of primitives per leaf (1..15). With 1, every primitive's own box sits
     /// in a wide node, so the primitives of a leaf are visited in the order the ray enters
     /// their boxes (Kay-Kajiya ordering down to the primitive). 0 = automatic: SceneGeometry
-    /// picks per prototype (packets of triangles; Bvh::build itself treats 0 as 1).
+    /// picks per prototype (packets of triangles or discs where it holds only one of them;
+    /// Bvh::build itself treats 0 as 1).
     std::uint32_t max_leaf_size = 0;
     /// SAH bins per axis, all three axes tried (2..64).
     std::uint32_t bin_count = 16;

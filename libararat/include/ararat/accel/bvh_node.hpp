@@ -56,8 +56,6 @@ struct alignas(64) BvhNode {
     Real b[6][kBvhWidth];
     NodeRef child[kBvhWidth];
 
-    /// The plane of row `row` for slot s.
-    Real plane(int row, int s) const { return b[row][s]; }
     /// Box of slot s as traversal sees it (empty slots: lo > hi).
     Bbox3<Real> box(int s) const {
         return {{b[kLoX][s], b[kLoY][s], b[kLoZ][s]}, {b[kHiX][s], b[kHiY][s], b[kHiZ][s]}};

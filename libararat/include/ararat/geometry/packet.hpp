@@ -34,9 +34,8 @@ using PacketV = Simd<Real, kPacket>;
 using PacketI = Simd<std::conditional_t<sizeof(Real) == 4, std::int32_t, std::int64_t>, kPacket>;
 using PacketD = Simd<double, kPacket>;
 
-template <class V>
-inline V load_lanes(const Real* p) {
-    V v;
+inline PacketV load_lanes(const Real* p) {
+    PacketV v;
     std::memcpy(&v, p, sizeof v);
     return v;
 }
@@ -72,17 +71,17 @@ struct alignas(16) TriangleBlock {
     Real p[3][3][kPacket];
     std::uint32_t item[kPacket];
 
-    static TriangleBlock make(const Triangle* const* tris, const std::uint32_t* items, int count) {
+    /// Block of tris[0 .. count) (1 <= count <= kPacket), numbered first_item, first_item + 1, ...
+    static TriangleBlock make(const Triangle* tris, std::uint32_t first_item, int count) {
         TriangleBlock b;
         for (int l = 0; l < kPacket; ++l) {
             const int s = std::min(l, count - 1);
-            const Triangle& t = *tris[s];
             for (int a = 0; a < 3; ++a) {
-                b.p[0][a][l] = t.v0[a];
-                b.p[1][a][l] = t.v1[a];
-                b.p[2][a][l] = t.v2[a];
+                b.p[0][a][l] = tris[s].v0[a];
+                b.p[1][a][l] = tris[s].v1[a];
+                b.p[2][a][l] = tris[s].v2[a];
             }
-            b.item[l] = items[s];
+            b.item[l] = first_item + std::uint32_t(s);
         }
         return b;
     }
@@ -117,12 +116,12 @@ namespace detail {
     const int kx = pr.rs.kx, ky = pr.rs.ky, kz = pr.rs.kz;
     // 1-2. a = v0 - org etc. on the permuted axes (a row per axis: the permutation is free),
     //      then the shear.
-    const V a_x = load_lanes<V>(b.p[0][kx]) - pr.ox, a_y = load_lanes<V>(b.p[0][ky]) - pr.oy,
-            a_z = load_lanes<V>(b.p[0][kz]) - pr.oz;
-    const V b_x = load_lanes<V>(b.p[1][kx]) - pr.ox, b_y = load_lanes<V>(b.p[1][ky]) - pr.oy,
-            b_z = load_lanes<V>(b.p[1][kz]) - pr.oz;
-    const V c_x = load_lanes<V>(b.p[2][kx]) - pr.ox, c_y = load_lanes<V>(b.p[2][ky]) - pr.oy,
-            c_z = load_lanes<V>(b.p[2][kz]) - pr.oz;
+    const V a_x = load_lanes(b.p[0][kx]) - pr.ox, a_y = load_lanes(b.p[0][ky]) - pr.oy,
+            a_z = load_lanes(b.p[0][kz]) - pr.oz;
+    const V b_x = load_lanes(b.p[1][kx]) - pr.ox, b_y = load_lanes(b.p[1][ky]) - pr.oy,
+            b_z = load_lanes(b.p[1][kz]) - pr.oz;
+    const V c_x = load_lanes(b.p[2][kx]) - pr.ox, c_y = load_lanes(b.p[2][ky]) - pr.oy,
+            c_z = load_lanes(b.p[2][kz]) - pr.oz;
     const V ax = a_x - pr.sx * a_z, ay = a_y - pr.sy * a_z;
     const V bx = b_x - pr.sx * b_z, by = b_y - pr.sy * b_z;
     const V cx = c_x - pr.sx * c_z, cy = c_y - pr.sy * c_z;
@@ -207,17 +206,17 @@ struct alignas(16) DiscBlock {
     Real r[kPacket];
     std::uint32_t item[kPacket];
 
-    static DiscBlock make(const Disc* const* discs, const std::uint32_t* items, int count) {
+    /// Block of discs[0 .. count), numbered as for TriangleBlock::make.
+    static DiscBlock make(const Disc* discs, std::uint32_t first_item, int count) {
         DiscBlock b;
         for (int l = 0; l < kPacket; ++l) {
             const int s = std::min(l, count - 1);
-            const Disc& d = *discs[s];
             for (int a = 0; a < 3; ++a) {
-                b.c[a][l] = d.centre[a];
-                b.n[a][l] = d.normal[a];
+                b.c[a][l] = discs[s].centre[a];
+                b.n[a][l] = discs[s].normal[a];
             }
-            b.r[l] = d.radius;
-            b.item[l] = items[s];
+            b.r[l] = discs[s].radius;
+            b.item[l] = first_item + std::uint32_t(s);
         }
         return b;
     }
@@ -237,7 +236,7 @@ struct DiscPacketRay {
 };
 
 namespace detail {
-inline PacketD widen(const Real* p) { return __builtin_convertvector(load_lanes<PacketV>(p), PacketD); }
+inline PacketD widen(const Real* p) { return __builtin_convertvector(load_lanes(p), PacketD); }
 
 /// Mask of the lanes of b hit in (r.t_min, r.t_max) and, per lane, t_d (double), as
 /// Disc::intersect computes them.

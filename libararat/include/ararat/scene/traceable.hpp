@@ -316,29 +316,28 @@ private:
     }
 
     /// Stores every leaf of a homogeneous prototype as one packet and renumbers the leaves to
-    /// name their packets (after reorder_to_leaf_order: item i is primitive i).
+    /// name their packets. Relies on reorder_to_leaf_order: position i of the hierarchy is
+    /// primitive i, element i of its type's array (checked; otherwise nothing is packed and
+    /// the per-primitive path is used).
     static void pack_leaves(Prototype& pr) {
-        pr.packing = packing_of(pr);
-        if (pr.packing == Prototype::Packing::none) return;
+        const Prototype::Packing packing = packing_of(pr);
+        if (packing == Prototype::Packing::none) return;
         const auto items = pr.bvh.primitive_indices();
         const auto& set = pr.primitives;
+        for (std::uint32_t i = 0; i < items.size(); ++i)
+            if (items[i] != i || set.ref(i).index() != i) return;
+        pr.packing = packing;
         std::size_t leaves = 0;
         for (const auto& n : pr.bvh.nodes())
             for (auto c : n.child) leaves += accel::is_leaf(c) && accel::leaf_count(c) != 0;
-        if (pr.packing == Prototype::Packing::triangles) pr.triangle_blocks.reserve(leaves);
+        if (packing == Prototype::Packing::triangles) pr.triangle_blocks.reserve(leaves);
         else pr.disc_blocks.reserve(leaves);
-        std::vector<std::uint32_t> ids(accel::kMaxLeafSize);
         pr.bvh.renumber_leaves([&](std::uint32_t first, std::uint32_t count) -> std::uint32_t {
-            for (std::uint32_t j = 0; j < count; ++j) ids[j] = items[first + j];
-            if (pr.packing == Prototype::Packing::triangles) {
-                const Triangle* t[kPacket];
-                for (std::uint32_t j = 0; j < count; ++j) t[j] = &set.triangles()[set.ref(ids[j]).index()];
-                pr.triangle_blocks.push_back(TriangleBlock::make(t, ids.data(), int(count)));
+            if (packing == Prototype::Packing::triangles) {
+                pr.triangle_blocks.push_back(TriangleBlock::make(&set.triangles()[first], first, int(count)));
                 return std::uint32_t(pr.triangle_blocks.size() - 1);
             }
-            const Disc* d[kPacket];
-            for (std::uint32_t j = 0; j < count; ++j) d[j] = &set.discs()[set.ref(ids[j]).index()];
-            pr.disc_blocks.push_back(DiscBlock::make(d, ids.data(), int(count)));
+            pr.disc_blocks.push_back(DiscBlock::make(&set.discs()[first], first, int(count)));
             return std::uint32_t(pr.disc_blocks.size() - 1);
         });
     }
@@ -445,7 +444,7 @@ SceneGeometry SceneGeometry::assemble(std::vector<PrototypeParts> parts, std::ve
             Prototype& pr = g.protos_[k];
             pr.bvh = accel::Bvh::build(boxes[k], prototype_build_options(pr, options), exec);
             reorder_to_leaf_order(pr);
-            if (options.max_leaf_size == 0 || options.max_leaf_size <= std::uint32_t(kPacket)) pack_leaves(pr);
+            if (options.max_leaf_size <= std::uint32_t(kPacket)) pack_leaves(pr);  // 0: automatic
         }
     });
     return g;
