@@ -153,8 +153,10 @@ TEST_CASE("sensor geometry: a black sphere covers pi r^2 of the target under a w
     for (const auto& v : r.views) {
         const double expect = 1 - kPi * 1.5 * 1.5 / (64.0 * std::cos(radians(v.zenith_deg)));
         INFO("view " << v.zenith_deg << " hdrf " << v.brf.value[0] << " +- " << v.brf.stderr[0]);
-        // binomial standard error of the hit fraction
-        CHECK(std::abs(v.brf.stderr[0] - std::sqrt(expect * (1 - expect) / 40000)) < 2e-4);
+        // binomial standard error of the hit fraction; the reported one uses the sample's own
+        // fraction, which is within 4 SE (6.2e-3) of expect, moving sqrt(p(1-p)/N) by at most
+        // |d se / d p| * 6.2e-3 = 0.0062 * 6.2e-3 < 4e-5
+        CHECK(std::abs(v.brf.stderr[0] - std::sqrt(expect * (1 - expect) / 40000)) < 5e-5);
         CHECK(std::abs(v.brf.value[0] - expect) < 4 * v.brf.stderr[0]);
     }
 }

@@ -90,13 +90,14 @@ private:
         const Bbox3<Real> b = g_.finite_bounds();
         const Real wx = tile_.x1 - tile_.x0, wy = tile_.y1 - tile_.y0;
         const Vec3r org0 = seg.org;
+        const RayPrecomp<Real> pc(seg);  // direction only: the same for every shift
         for (int sx = sx0; sx <= sx1; ++sx)
             for (int sy = sy0; sy <= sy1; ++sy) {
                 if (sx == 0 && sy == 0) continue;
                 Ray s2 = seg;  // t_max = the closest hit so far
                 s2.org = {org0.x + Real(sx) * wx, org0.y + Real(sy) * wy, org0.z};
                 Real t_enter;
-                if (!intersect_box(b, s2, RayPrecomp<Real>(s2), s2.t_max, t_enter)) continue;
+                if (!intersect_box(b, s2, pc, s2.t_max, t_enter)) continue;
                 Hit h2;
                 if (g_.intersect(s2, h2)) {
                     hit = h2;
@@ -112,6 +113,7 @@ private:
         if (!neighbour_range(seg, sx0, sx1, sy0, sy1)) return false;
         const Bbox3<Real> b = g_.finite_bounds();
         const Real wx = tile_.x1 - tile_.x0, wy = tile_.y1 - tile_.y0;
+        const RayPrecomp<Real> pc(seg);
         for (int sx = sx0; sx <= sx1; ++sx)
             for (int sy = sy0; sy <= sy1; ++sy) {
                 if (sx == 0 && sy == 0) continue;
@@ -119,7 +121,7 @@ private:
                 s2.org.x += Real(sx) * wx;
                 s2.org.y += Real(sy) * wy;
                 Real t_enter;
-                if (!intersect_box(b, s2, RayPrecomp<Real>(s2), s2.t_max, t_enter)) continue;
+                if (!intersect_box(b, s2, pc, s2.t_max, t_enter)) continue;
                 if (g_.occluded(s2)) return true;
             }
         return false;
