@@ -34,6 +34,7 @@
 #include "ararat/scene/traceable.hpp"
 #include "ararat/tools/parallel_tbb.hpp"
 #include "ararat/tools/ray_file.hpp"
+#include "ararat/tools/trace_file_rays.hpp"
 #include "commands.hpp"
 
 namespace ararat::cli {
@@ -204,16 +205,8 @@ int run_bench(const BenchOptions& o, const GlobalOptions& g) {
 
     // 4. Trace: rays converted to traced coordinates once (not timed), then timed per thread
     //    count as the median of reps passes over all rays (chunks of 1024 through oneTBB).
-    const Vec3d off = geom.offset();
     for (const RaySet& s : sets) {
-        std::vector<Ray> rays(s.rays.size());
-        for (std::size_t i = 0; i < rays.size(); ++i) {
-            const FileRay& f = s.rays[i];
-            rays[i].org = Vec3r(Vec3d(f.ox, f.oy, f.oz) - off);
-            rays[i].dir = Vec3r(Real(f.dx), Real(f.dy), Real(f.dz));
-            rays[i].t_min = Real(f.tnear);
-            rays[i].t_max = Real(f.tfar);
-        }
+        const std::vector<Ray> rays = tools::traced_rays(geom, s.rays);
         std::vector<FileHit> hits(rays.size());
         const bool occlusion = s.query == 1;
         for (int t : threads) {
@@ -229,20 +222,8 @@ int run_bench(const BenchOptions& o, const GlobalOptions& g) {
                                       [&](const tbb::blocked_range<std::size_t>& br) {
                                           std::size_t local = 0;
                                           for (std::size_t i = br.begin(); i < br.end(); ++i) {
-                                              if (occlusion) {
-                                                  const bool occ = geom.occluded(rays[i]);
-                                                  local += occ;
-                                                  hits[i] = {occ ? 0.f : rays[i].t_max, occ ? 0u : 0xFFFFFFFFu, 0.f, 0.f};
-                                              } else {
-                                                  Ray ray = rays[i];
-                                                  TraceHit h;
-                                                  if (geom.intersect(ray, h)) {
-                                                      ++local;
-                                                      hits[i] = {float(ray.t_max), h.prim, float(h.prim_hit.b0), float(h.prim_hit.b1)};
-                                                  } else {
-                                                      hits[i] = {std::numeric_limits<float>::infinity(), 0xFFFFFFFFu, 0.f, 0.f};
-                                                  }
-                                              }
+                                              hits[i] = tools::trace_file_ray(geom, rays[i], occlusion);
+                                              local += tools::is_hit(hits[i], occlusion);
                                           }
                                           hit_count += local;
                                       });

@@ -1,9 +1,10 @@
 // The Embree 3 yardstick for `ararat bench` (tests/bench/README.md): the same triangles and rays,
-// rtcIntersect1 / rtcOccluded1 with RTC_BUILD_QUALITY_HIGH, the same JSON lines on stdout.
+// rtcIntersect1 / rtcOccluded1 with RTC_BUILD_QUALITY_HIGH (--quality low|medium|high to change;
+// ARARAT_EMBREE_ISA=avx2 etc. forces an ISA), the same JSON lines on stdout.
 // Embree is used only here, never in the library.
 //
 //   yardstick_embree SCENE.obj --load-rays DIR [--dump-hits DIR] [--raysets a,b] [--threads 1,2]
-//                    [--reps N]
+//                    [--reps N] [--quality high]
 // SCENE.obj: `v x y z`, `f i j k ...` (fan-triangulated; negative indices relative) and
 // ararat's `disc c n r` (vertex indices of centre and normal direction), which becomes a
 // 16-triangle fan (the usual way to give a disc to a triangle tracer). Other lines are ignored.
@@ -19,6 +20,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <fstream>
@@ -27,96 +29,11 @@
 #include <string>
 #include <vector>
 
-#include "ararat/tools/ray_file.hpp"
+#include "embree_scene.hpp"
 
 namespace {
 
-using ararat::tools::FileHit;
-using ararat::tools::FileRay;
-
-struct Mesh {
-    std::vector<float> v;                // xyz
-    std::vector<std::uint32_t> idx;      // 3 per triangle
-    std::vector<std::uint32_t> source;   // per triangle: face / disc number
-    std::size_t faces = 0, discs = 0;
-};
-
-void fail(const std::string& m) {
-    std::fprintf(stderr, "yardstick_embree: %s\n", m.c_str());
-    std::exit(1);
-}
-
-Mesh read_obj(const std::string& path) {
-    std::ifstream is(path);
-    if (!is) fail("cannot open " + path);
-    Mesh m;
-    std::vector<double> verts;  // every `v` (positions and disc normal directions)
-    std::vector<std::uint32_t> vmap;  // `v` index -> mesh vertex (or none yet)
-    auto mesh_vertex = [&](std::size_t i) {
-        if (vmap[i] == 0xFFFFFFFFu) {
-            vmap[i] = std::uint32_t(m.v.size() / 3);
-            for (int k = 0; k < 3; ++k) m.v.push_back(float(verts[3 * i + std::size_t(k)]));
-        }
-        return vmap[i];
-    };
-    auto resolve = [&](long k) -> std::size_t {
-        const long n = long(verts.size() / 3);
-        const long i = k < 0 ? n + k : k - 1;
-        if (i < 0 || i >= n) fail("vertex index out of range in " + path);
-        return std::size_t(i);
-    };
-    std::string line;
-    std::uint32_t source = 0;
-    while (std::getline(is, line)) {
-        std::istringstream ls(line);
-        std::string kw;
-        ls >> kw;
-        if (kw == "v") {
-            double x, y, z;
-            ls >> x >> y >> z;
-            verts.insert(verts.end(), {x, y, z});
-            vmap.push_back(0xFFFFFFFFu);
-        } else if (kw == "f" || kw == "fo") {
-            std::vector<std::uint32_t> poly;
-            std::string tok;
-            while (ls >> tok) poly.push_back(mesh_vertex(resolve(std::stol(tok))));
-            for (std::size_t k = 2; k < poly.size(); ++k) {
-                m.idx.insert(m.idx.end(), {poly[0], poly[k - 1], poly[k]});
-                m.source.push_back(source);
-            }
-            ++source;
-            ++m.faces;
-        } else if (kw == "disc") {
-            long ic, in;
-            double r;
-            ls >> ic >> in >> r;
-            const std::size_t c = resolve(ic), nn = resolve(in);
-            double n[3] = {verts[3 * nn], verts[3 * nn + 1], verts[3 * nn + 2]};
-            const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-            for (double& x : n) x /= len;
-            // orthonormal frame (Duff et al. 2017)
-            const double sign = std::copysign(1.0, n[2]);
-            const double a = -1.0 / (sign + n[2]), b = n[0] * n[1] * a;
-            const double s[3] = {1 + sign * n[0] * n[0] * a, sign * b, -sign * n[0]};
-            const double t[3] = {b, sign + n[1] * n[1] * a, -n[1]};
-            const auto centre = std::uint32_t(m.v.size() / 3);
-            for (int k = 0; k < 3; ++k) m.v.push_back(float(verts[3 * c + std::size_t(k)]));
-            const int kFan = 16;
-            for (int j = 0; j < kFan; ++j) {
-                const double phi = 2 * M_PI * j / kFan;
-                for (int k = 0; k < 3; ++k)
-                    m.v.push_back(float(verts[3 * c + std::size_t(k)] + r * (std::cos(phi) * s[k] + std::sin(phi) * t[k])));
-            }
-            for (int j = 0; j < kFan; ++j) {
-                m.idx.insert(m.idx.end(), {centre, centre + 1 + std::uint32_t(j), centre + 1 + std::uint32_t((j + 1) % kFan)});
-                m.source.push_back(source);
-            }
-            ++source;
-            ++m.discs;
-        }
-    }
-    return m;
-}
+using namespace yardstick;
 
 std::vector<std::string> split(const std::string& s) {
     std::vector<std::string> out;
@@ -145,29 +62,12 @@ bool monitor(void*, ssize_t bytes, bool) {
     return true;
 }
 
-RTCScene build(RTCDevice dev, const Mesh& m) {
-    RTCScene scene = rtcNewScene(dev);
-    rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_HIGH);
-    RTCGeometry geom = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
-    rtcSetGeometryBuildQuality(geom, RTC_BUILD_QUALITY_HIGH);
-    auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                           3 * sizeof(float), m.v.size() / 3));
-    std::memcpy(vb, m.v.data(), m.v.size() * sizeof(float));
-    auto* ib = static_cast<std::uint32_t*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                                   3 * sizeof(std::uint32_t), m.idx.size() / 3));
-    std::memcpy(ib, m.idx.data(), m.idx.size() * sizeof(std::uint32_t));
-    rtcCommitGeometry(geom);
-    rtcAttachGeometry(scene, geom);
-    rtcReleaseGeometry(geom);
-    rtcCommitScene(scene);
-    return scene;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
     std::string obj, load_rays, dump_hits, raysets = "nadir,incoherent,shadow", threads_s = "1,2";
     int reps = 5;
+    RTCBuildQuality quality = RTC_BUILD_QUALITY_HIGH;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
         auto next = [&]() -> std::string {
@@ -180,6 +80,7 @@ int main(int argc, char** argv) {
         else if (a == "--threads") threads_s = next();
         else if (a == "--reps") reps = std::max(1, std::stoi(next()));
         else if (a == "--obj") obj = next();
+        else if (a == "--quality") quality = parse_quality(next());
         else if (!a.empty() && a[0] != '-') obj = a;
         else fail("unknown option " + a);
     }
@@ -197,7 +98,8 @@ int main(int argc, char** argv) {
         if (scene) rtcReleaseScene(scene);
         scene = nullptr;
         if (dev) rtcReleaseDevice(dev);
-        const std::string cfg = "threads=" + std::to_string(t);
+        std::string cfg = "threads=" + std::to_string(t);
+        if (const char* isa = std::getenv("ARARAT_EMBREE_ISA")) cfg += std::string(",isa=") + isa;
         dev = rtcNewDevice(cfg.c_str());
         if (!dev) fail("rtcNewDevice failed");
         rtcSetDeviceMemoryMonitorFunction(dev, monitor, nullptr);
@@ -210,7 +112,7 @@ int main(int argc, char** argv) {
             const long long before = g_bytes;
             const double c0 = cpu_seconds();
             const auto t0 = std::chrono::steady_clock::now();
-            arena.execute([&] { scene = build(dev, mesh); });
+            arena.execute([&] { scene = build_scene(dev, mesh, quality); });
             times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
             cpu.push_back(cpu_seconds() - c0);
             scene_bytes = g_bytes - before;
@@ -249,28 +151,8 @@ int main(int argc, char** argv) {
                         rtcInitIntersectContext(&ctx);
                         std::size_t local = 0;
                         for (std::size_t i = br.begin(); i < br.end(); ++i) {
-                            const FileRay& f = rays[i];
-                            RTCRayHit rh;
-                            rh.ray.org_x = f.ox; rh.ray.org_y = f.oy; rh.ray.org_z = f.oz;
-                            rh.ray.dir_x = f.dx; rh.ray.dir_y = f.dy; rh.ray.dir_z = f.dz;
-                            rh.ray.tnear = f.tnear; rh.ray.tfar = f.tfar;
-                            rh.ray.mask = 0xFFFFFFFFu; rh.ray.flags = 0; rh.ray.time = 0;
-                            if (query == 1) {
-                                rtcOccluded1(scene, &ctx, &rh.ray);
-                                const bool occ = rh.ray.tfar < 0;
-                                local += occ;
-                                hits[i] = {occ ? 0.f : f.tfar, occ ? 0u : 0xFFFFFFFFu, 0.f, 0.f};
-                            } else {
-                                rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-                                rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-                                rtcIntersect1(scene, &ctx, &rh);
-                                if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) {
-                                    ++local;
-                                    hits[i] = {rh.ray.tfar, mesh.source[rh.hit.primID], rh.hit.u, rh.hit.v};
-                                } else {
-                                    hits[i] = {std::numeric_limits<float>::infinity(), 0xFFFFFFFFu, 0.f, 0.f};
-                                }
-                            }
+                            hits[i] = trace_one(scene, ctx, mesh, rays[i], query);
+                            local += query == 1 ? hits[i].prim == 0 : hits[i].prim != 0xFFFFFFFFu;
                         }
                         hit_count += local;
                     });
