@@ -100,6 +100,7 @@ int main(int argc, char** argv) {
         if (dev) rtcReleaseDevice(dev);
         std::string cfg = "threads=" + std::to_string(t);
         if (const char* isa = std::getenv("ARARAT_EMBREE_ISA")) cfg += std::string(",isa=") + isa;
+        if (const char* x = std::getenv("ARARAT_EMBREE_CONFIG")) cfg += std::string(",") + x;
         dev = rtcNewDevice(cfg.c_str());
         if (!dev) fail("rtcNewDevice failed");
         rtcSetDeviceMemoryMonitorFunction(dev, monitor, nullptr);

@@ -89,7 +89,9 @@ int main(int argc, char** argv) {
     }
     // Embree: the same file as yardstick_embree reads it.
     const Mesh mesh = read_obj(obj);
-    RTCDevice dev = rtcNewDevice("threads=1");
+    std::string cfg = "threads=1";
+    if (const char* isa = std::getenv("ARARAT_EMBREE_ISA")) cfg += std::string(",isa=") + isa;  // e.g. avx2
+    RTCDevice dev = rtcNewDevice(cfg.c_str());
     if (!dev) fail("rtcNewDevice failed");
     RTCScene scene = build_scene(dev, mesh, quality);
 

@@ -307,7 +307,7 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf) const {
                 }
                 // More: push all, sort the pushed run by decreasing entry (nearest on top).
                 const int base = sp;
-                auto push = [&](int i) {
+                auto push = [&](int i) __attribute__((always_inline)) {
                     const NodeRef c = n.child[i];
                     prefetch_node(c);
                     stack[sp++] = {c, t_entry[i]};

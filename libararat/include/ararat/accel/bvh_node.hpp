@@ -75,7 +75,7 @@ struct NodeRay {
     /// Byte offsets of the near and far rows within a node (row * sizeof row).
     std::size_t near_off[3], far_off[3];
 
-    explicit NodeRay(const Ray& r) {
+    [[gnu::always_inline]] explicit NodeRay(const Ray& r) {
         const RayPrecomp<Real> p(r);
         constexpr std::size_t row = sizeof(Real) * kBvhWidth;
         for (int i = 0; i < 3; ++i) {
