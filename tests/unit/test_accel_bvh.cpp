@@ -5,6 +5,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
 
+#include <cmath>
 #include <cstring>
 #include <span>
 #include <vector>
@@ -358,4 +359,17 @@ TEST_CASE("bvh: renumbered leaves (packets) give the brute-force hits through th
     }
     CHECK(hits > 1000);
     CHECK(mismatches == 0);
+}
+
+TEST_CASE("bvh: the node test's assumption about the sign of the default NaN holds here", "[accel]") {
+    // NodeRay: integer max/min are NaN-safe only if 0 * inf has the sign bit kNanSignBit says.
+    volatile Real zero = 0, inf = kInf<Real>;
+    const Real nan = zero * inf;
+    REQUIRE(nan != nan);
+    CHECK(std::signbit(nan) == accel::kNanSignBit);
+    using V = accel::Simd<Real>;
+    volatile Real z2 = 0;
+    const V vz = V{} + z2, vinf = V{} + Real(inf);
+    const V vn = vz * vinf;  // the vector unit the node test runs on
+    for (int l = 0; l < accel::kBvhWidth; ++l) CHECK(std::signbit(vn[l]) == accel::kNanSignBit);
 }

@@ -394,6 +394,76 @@ TEST_CASE("scene: tiled ground mesh has no leaks at edges and vertices through t
     CHECK(leaks == 0);
 }
 
+TEST_CASE("scene: axis-parallel rays on the planes of leaf boxes, outer mesh edges included", "[accel]") {
+    // A flat 16 x 16 grid of unit quads: a ray along -z with dir.x = +-0 whose origin lies on a
+    // grid line is on the far (or near) plane of the leaf boxes there, where (plane - org) * inf
+    // is NaN in the node test. On the mesh's outer edges only the boxes on one side hold the
+    // hit, so a NaN that drops the box loses it. Every sign of zero, every grid line.
+    io::SceneDescription d;
+    d.files = {"grid.obj"};
+    const int n = 16;
+    for (int j = 0; j <= n; ++j)
+        for (int i = 0; i <= n; ++i) d.vertices.push_back(Vec3d(i, j, 0));
+    auto at = [&](int i, int j) { return std::uint32_t(j * (n + 1) + i); };
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+            d.triangles.push_back({{at(i, j), at(i + 1, j), at(i + 1, j + 1)}, {0, 0}});
+            d.triangles.push_back({{at(i, j), at(i + 1, j + 1), at(i, j + 1)}, {0, 0}});
+        }
+    const SceneGeometry g = build_scene_geometry(d);
+    const Vec3d c = g.offset();
+    std::size_t rays = 0, lost = 0, lost_any = 0, wrong = 0;
+    for (int j = 0; j <= 2 * n; ++j)
+        for (int i = 0; i <= 2 * n; ++i)
+            for (int s = 0; s < 4; ++s) {
+                if (i % 2 && j % 2) continue;  // at least one coordinate on a grid line
+                Ray r;
+                r.org = Vec3r(Vec3d(0.5 * i, 0.5 * j, 3.0) - c);
+                r.dir = Vec3r(s & 1 ? -Real(0) : Real(0), s & 2 ? -Real(0) : Real(0), Real(-1));
+                ++rays;
+                Ray rc = r;
+                TraceHit h;
+                if (!g.intersect(rc, h)) ++lost;
+                else if (rc.t_max != Real(3)) ++wrong;
+                if (!g.occluded(r)) ++lost_any;
+            }
+    INFO(rays << " rays");
+    CHECK(rays > 2000);
+    CHECK(lost == 0);
+    CHECK(lost_any == 0);
+    CHECK(wrong == 0);
+    // Just outside the outer edges every ray misses.
+    std::size_t stray = 0;
+    for (int k = 0; k <= 2 * n; ++k) {
+        const Real e = Real(n) + Real(1) / Real(1024);
+        for (const Vec3d p : {Vec3d(0.5 * k, -1.0 / 1024, 3), Vec3d(0.5 * k, e, 3), Vec3d(-1.0 / 1024, 0.5 * k, 3), Vec3d(e, 0.5 * k, 3)}) {
+            Ray r{Vec3r(p - c), Vec3r(0, 0, -1)};
+            TraceHit h;
+            stray += g.intersect(r, h) + g.occluded(Ray{Vec3r(p - c), Vec3r(0, 0, -1)});
+        }
+    }
+    CHECK(stray == 0);
+}
+
+TEST_CASE("scene: a negative t_min is raised to 0", "[accel]") {
+    io::SceneDescription d;
+    d.files = {"tri.obj"};
+    d.vertices = {Vec3d(0, 0, 0), Vec3d(1, 0, 0), Vec3d(0, 1, 0), Vec3d(0, 0, 2), Vec3d(1, 0, 2), Vec3d(0, 1, 2)};
+    d.triangles = {{{0, 1, 2}, {0, 0}}, {{3, 4, 5}, {0, 0}}};
+    const SceneGeometry g = build_scene_geometry(d);
+    const Vec3r o = Vec3r(Vec3d(0.25, 0.25, 1) - g.offset());
+    Ray r{o, Vec3r(0, 0, -1)};
+    r.t_min = Real(-5);  // the triangle above the origin (t = -1) is behind: not reported
+    TraceHit h;
+    REQUIRE(g.intersect(r, h));
+    CHECK(r.t_max == Real(1));
+    CHECK(r.t_min == Real(0));
+    Ray up{o, Vec3r(0, 0, 1)};
+    up.t_min = Real(-5);
+    up.t_max = Real(0.5);  // nothing in [0, 0.5] above; the lower triangle is at t = -1
+    CHECK(!g.occluded(up));
+}
+
 TEST_CASE("scene: surface records in world space for instanced primitives", "[accel]") {
     // One sphere (radius 0.5 at the prototype's origin) cloned with rotation, scale 2, offset.
     SceneMaker m;

@@ -58,7 +58,8 @@ public:
     /// [ray.t_min, ray.t_max] enters, nearest entry first, until no unvisited box starts
     /// before ray.t_max. leaf must return true iff it found a hit with t < ray.t_max, and
     /// then set ray.t_max = t (the caller remembers which primitive that was). Returns
-    /// whether any leaf call returned true. No allocation, no exceptions, no recursion.
+    /// whether any leaf call returned true. No allocation, no exceptions. A negative t_min
+    /// is searched from 0 (the leaves are given a copy of the ray with t_min = 0).
     template <class Leaf>
     bool intersect(Ray& ray, Leaf&& leaf) const {
         auto l = [&](std::uint32_t first, std::uint32_t count, Ray& r) -> bool {
@@ -259,6 +260,14 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf) const {
     // A NaN origin or direction would pass every slab test (comparisons with NaN are false).
     if (!is_finite(ray.org) || ray.dir.x != ray.dir.x || ray.dir.y != ray.dir.y || ray.dir.z != ray.dir.z)
         return false;
+    if (!(ray.t_min <= ray.t_max)) return false;  // empty or NaN segment
+    if (ray.t_min < Real(0)) [[unlikely]] {  // the node test needs t_min >= 0 (NodeRay)
+        Ray r = ray;
+        r.t_min = Real(0);
+        const bool h = traverse<Closest>(r, leaf);
+        ray.t_max = r.t_max;
+        return h;
+    }
     struct Entry {
         NodeRef ref;
         Real dist;
@@ -270,7 +279,7 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf) const {
     // whose computed entry rounds just past a primitive's computed t is still opened.
     constexpr Real kPad = Real(1) + Real(32) * kMachineEps<Real>;
     Real t_cull = ray.t_max * kPad;
-    Simd<Real> t_cull_v = Simd<Real>{} + t_cull;
+    Simd<std::int32_t> t_cull_v = node_distance_bits(t_cull);
     const BvhNode* const nodes = nodes_.data();
     bool hit = false;
     NodeRef ref = 0;
@@ -340,7 +349,7 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf) const {
                 if constexpr (!Closest) return true;
                 hit = true;
                 t_cull = ray.t_max * kPad;
-                t_cull_v = Simd<Real>{} + t_cull;
+                t_cull_v = node_distance_bits(t_cull);
             }
         }
         // Pop the next candidate that may still hold a closer hit.

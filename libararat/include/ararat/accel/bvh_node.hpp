@@ -69,9 +69,30 @@ static_assert(sizeof(BvhNode) % 64 == 0 && sizeof(BvhNode) < 6 * kBvhWidth * siz
 /// up for the far planes (Ize 2013, "Robust BVH ray traversal": multiplying the far distance
 /// by 1 + 2 gamma_3 makes the slab test conservative under rounding), and the near/far rows
 /// for the ray's octant.
+///
+/// The distances are reduced with integer max/min on their bit patterns (as Embree does): for
+/// floats >= +0 the integer order is the float order, and integer max/min take one cycle where
+/// float ones take four, on the serial path from one node to the next. That is exact because
+/// - t_min >= +0 (the traversal raises a negative t_min to 0): a negative near distance, and
+///   negative floats compare wrongly among themselves as integers, always loses to t_min, and
+///   with an entry t0 >= +0 any negative far distance makes a miss, as it should;
+/// - a NaN never wins. (plane - org) * inf is NaN when dir[i] == +-0 and the origin is on the
+///   plane; that axis must then not bound the segment (the origin is on the slab's boundary,
+///   so inside it). x86 produces the NaN with the sign bit set, a negative integer, which loses
+///   every integer max: right for the near planes. The far distances are computed as
+///   -((org - plane) * inv_up), the same float for every other value (negation and the
+///   rounding of a difference are sign-symmetric), whose NaN is positive, above +inf as an
+///   integer, and so loses every integer min. (Where the default NaN is positive, the two
+///   negations swap places: kNanSignBit.)
+#if defined(__x86_64__) || defined(__i386__)
+inline constexpr bool kNanSignBit = true;   ///< 0 * inf gives the "indefinite" NaN 0xFFC00000
+#else
+inline constexpr bool kNanSignBit = false;  ///< e.g. AArch64: the default NaN is 0x7FC00000
+#endif
+
 struct NodeRay {
     Simd<Real> org[3], inv[3], inv_up[3];
-    Simd<Real> t_min;
+    Simd<std::int32_t> t_min;
     /// Byte offsets of the near and far rows within a node (row * sizeof row).
     std::size_t near_off[3], far_off[3];
 
@@ -85,34 +106,44 @@ struct NodeRay {
             near_off[i] = std::size_t(2 * i + int(p.octant[i])) * row;
             far_off[i] = std::size_t(2 * i + 1 - int(p.octant[i])) * row;
         }
-        t_min = Simd<Real>{} + r.t_min;
+        const Real t0 = r.t_min > Real(0) ? r.t_min : Real(0);  // +0 for -0, 0 and below
+        t_min = Simd<std::int32_t>{} + std::bit_cast<std::int32_t>(t0);
     }
 };
 
-/// Slab test of the ray segment [r.t_min, t_max] (t_max in every lane) against every child box of n. Returns the
-/// mask of children entered and, in t_entry, each child's entry distance (max of t_min and
-/// the near-plane distances). NaN-safe: when dir[i] == 0 and the origin lies on a box plane,
-/// (plane - org) * inf is NaN; every max/min below keeps its other operand then (a
-/// comparison with NaN is false), so that axis is treated as unbounded: conservative.
+/// t as NodeRay's integer order sees it (t >= +0).
+inline Simd<std::int32_t> node_distance_bits(Real t) { return Simd<std::int32_t>{} + std::bit_cast<std::int32_t>(t); }
+
+/// Slab test of the ray segment [max(r.t_min, 0), t_max] (t_max as node_distance_bits, in every
+/// lane) against every child box of n. Returns the mask of children entered and, in t_entry,
+/// each child's entry distance (max of t_min and the near-plane distances; a float >= +0).
+/// See NodeRay for why the integer reductions are exact and NaN-safe.
 /// Always inlined: GCC 12 otherwise calls it and spills the traversal state around every node.
 [[gnu::always_inline]] inline unsigned intersect_children(const BvhNode& n, const NodeRay& r,
-                                                           const Simd<Real>& t_max, Simd<Real>& t_entry) {
+                                                           const Simd<std::int32_t>& t_max, Simd<Real>& t_entry) {
     using V = Simd<Real>;
+    using I = Simd<std::int32_t>;
     static_assert(offsetof(BvhNode, b) == 0, "rows at the start of the node");
     const auto* base = reinterpret_cast<const unsigned char*>(&n);
-    V t0 = r.t_min, t1 = t_max;
+    I tn[3], tf[3];
     for (int i = 0; i < 3; ++i) {
         V pn, pf;
         std::memcpy(&pn, base + r.near_off[i], sizeof pn);
         std::memcpy(&pf, base + r.far_off[i], sizeof pf);
-        const V tn = (pn - r.org[i]) * r.inv[i];
-        const V tf = (pf - r.org[i]) * r.inv_up[i];
-        t0 = tn > t0 ? tn : t0;
-        t1 = tf < t1 ? tf : t1;
+        if constexpr (kNanSignBit) {
+            tn[i] = reinterpret_cast<I>((pn - r.org[i]) * r.inv[i]);
+            tf[i] = reinterpret_cast<I>(-((r.org[i] - pf) * r.inv_up[i]));
+        } else {
+            tn[i] = reinterpret_cast<I>(-((r.org[i] - pn) * r.inv[i]));
+            tf[i] = reinterpret_cast<I>((pf - r.org[i]) * r.inv_up[i]);
+        }
     }
-    t_entry = t0;
-    const auto m = t0 <= t1;
-    return lane_mask(m);
+    // Balanced reductions: two dependent steps each.
+    const I n01 = tn[0] > tn[1] ? tn[0] : tn[1], n2 = tn[2] > r.t_min ? tn[2] : r.t_min;
+    const I f01 = tf[0] < tf[1] ? tf[0] : tf[1], f2 = tf[2] < t_max ? tf[2] : t_max;
+    const I t0 = n01 > n2 ? n01 : n2, t1 = f01 < f2 ? f01 : f2;
+    t_entry = reinterpret_cast<V>(t0);
+    return lane_mask(t0 <= t1);
 }
 
 }  // namespace ararat::accel

@@ -120,8 +120,10 @@ public:
                                   const Exec& exec = {});
 
     /// Closest hit with ray.t_min < t < ray.t_max over planes and the root hierarchy; on a hit
-    /// ray.t_max = t and hit says what was hit. hit is unspecified on a miss.
+    /// ray.t_max = t and hit says what was hit. hit is unspecified on a miss. A negative
+    /// t_min is raised to 0 (in ray too): rays search forwards only.
     bool intersect(Ray& ray, TraceHit& hit) const {
+        if (ray.t_min < Real(0)) ray.t_min = Real(0);  // the hierarchy searches t >= 0 only
         bool found = false;
         for (std::uint32_t i = 0; i < planes_.size(); ++i) {
             PrimHit h;
@@ -141,6 +143,11 @@ public:
 
     /// Whether anything lies on the segment (ray.t_min, ray.t_max).
     bool occluded(const Ray& ray) const {
+        if (ray.t_min < Real(0)) [[unlikely]] {  // the hierarchy searches t >= 0 only
+            Ray r = ray;
+            r.t_min = Real(0);
+            return occluded(r);
+        }
         for (const Plane& p : planes_)
             if (p.occluded(ray)) return true;
         return !protos_.empty() && occluded_in<0>(root_, ray);
