@@ -21,6 +21,7 @@
 #include "ararat/accel/bvh_node.hpp"
 #include "ararat/accel/executor.hpp"
 #include "ararat/core/bbox.hpp"
+#include "ararat/core/huge_pages.hpp"
 #include "ararat/core/ray.hpp"
 
 namespace ararat::accel {
@@ -172,7 +173,7 @@ private:
         return std::uint32_t(nodes_.size() - 1);
     }
 
-    std::vector<BvhNode> nodes_;
+    HugeVector<BvhNode> nodes_;  ///< large trees on huge pages (core/huge_pages.hpp)
     std::vector<std::uint32_t> prim_index_;
     std::size_t prim_count_ = 0;  ///< kept when renumber_leaves drops prim_index_
     Bbox3<Real> bounds_;

@@ -18,6 +18,7 @@
 #include "ararat/accel/bvh.hpp"
 #include "ararat/accel/executor.hpp"
 #include "ararat/accel/instance.hpp"
+#include "ararat/core/huge_pages.hpp"
 #include "ararat/core/bbox.hpp"
 #include "ararat/core/ray.hpp"
 #include "ararat/core/transform.hpp"
@@ -63,8 +64,8 @@ struct Prototype {
     /// primitives as one packet (geometry/packet.hpp); the leaves then name packets.
     enum class Packing : std::uint8_t { none, triangles, discs };
     Packing packing = Packing::none;
-    std::vector<TriangleBlock> triangle_blocks;
-    std::vector<DiscBlock> disc_blocks;
+    HugeVector<TriangleBlock> triangle_blocks;  ///< large ones on huge pages (core/huge_pages.hpp)
+    HugeVector<DiscBlock> disc_blocks;
     std::size_t packet_bytes() const {
         return triangle_blocks.capacity() * sizeof(TriangleBlock) + disc_blocks.capacity() * sizeof(DiscBlock);
     }
