@@ -57,16 +57,21 @@ TEST_CASE("Lambertian plane under sun and isotropic sky: HDRF = rho", "[integrat
     g.ground_material = soil;
     f.sun = Sun::from_angles(40.0, 0.0, 0.0, constant(1.0));
     f.sky.radiance = constant(0.1);
-    PathTracer<test::BruteGeometry> pt(g, f.mats, f.sun, IntegratorSettings{0, 1}, true);
-    RenderCounts counts;
-    const auto r = render_brf(pt, f.spec(), view_grid({0, 50}, {90}), target_for(5, 1), 0, 20000, 20000, 3, 4,
-                              serial_for, counts);
-    for (const auto& v : r) {
-        // Cosine sampling of a Lambertian plane under an isotropic sky is a zero-variance
-        // estimator (every escaped ray carries rho L), so the answer is exact here too.
-        CHECK(v.total(0).mean == Approx(0.3).epsilon(1e-5));
-        CHECK(v.total(1).mean == Approx(0.6).epsilon(1e-5));
-        CHECK(v.total(1).stderr_mean() < 1e-6);
+    // A plane scatters once, so every max_order (0 = unlimited) must give the same answer: the
+    // sky light that leaves after the last kept scattering is part of that order.
+    for (const int max_order : {0, 1, 3}) {
+        INFO("max_order " << max_order);
+        PathTracer<test::BruteGeometry> pt(g, f.mats, f.sun, IntegratorSettings{max_order, 1}, true);
+        RenderCounts counts;
+        const auto r = render_brf(pt, f.spec(), view_grid({0, 50}, {90}), target_for(5, 1), 0, 20000, 20000, 3, 4,
+                                  serial_for, counts);
+        for (const auto& v : r) {
+            // Cosine sampling of a Lambertian plane under an isotropic sky is a zero-variance
+            // estimator (every escaped ray carries rho L), so the answer is exact here too.
+            CHECK(v.total(0).mean == Approx(0.3).epsilon(1e-5));
+            CHECK(v.total(1).mean == Approx(0.6).epsilon(1e-5));
+            CHECK(v.total(1).stderr_mean() < 1e-6);
+        }
     }
 }
 
@@ -183,18 +188,23 @@ TEST_CASE("Lambertian plane under a non-uniform sky map: HDRF = rho", "[integrat
     g.ground_material = soil;
     const SkyMap sky = test_sky_map();
     f.sun = Sun::from_angles(40.0, 0.0, 0.0, constant(1.0));
-    PathTracer<test::BruteGeometry> pt(g, f.mats, f.sun, IntegratorSettings{0, 1}, false, &sky);
-    SpectralSetup spec = f.spec();
-    spec.sky_map = &sky;
-    RenderCounts counts;
-    const auto r = render_brf(pt, spec, view_grid({0, 50}, {90}), target_for(5, 1), 0, 40000, 40000, 3, 4,
-                              serial_for, counts);
-    for (const auto& v : r) {
-        INFO("hdrf " << v.total(0).mean << " +- " << v.total(0).stderr_mean());
-        CHECK(v.total(0).stderr_mean() > 0);
-        CHECK(std::abs(v.total(0).mean - 0.3) < 4 * v.total(0).stderr_mean());
-        CHECK(std::abs(v.total(1).mean - 0.6) < 4 * v.total(1).stderr_mean());
-        CHECK(v.total(0).stderr_mean() < 0.01);
+    // Any max_order: the plane scatters once; sky-map sampling and cosine sampling of the last
+    // kept scattering are combined by MIS, so both must be there at the last order too.
+    for (const int max_order : {0, 1, 2}) {
+        INFO("max_order " << max_order);
+        PathTracer<test::BruteGeometry> pt(g, f.mats, f.sun, IntegratorSettings{max_order, 1}, false, &sky);
+        SpectralSetup spec = f.spec();
+        spec.sky_map = &sky;
+        RenderCounts counts;
+        const auto r = render_brf(pt, spec, view_grid({0, 50}, {90}), target_for(5, 1), 0, 40000, 40000, 3, 4,
+                                  serial_for, counts);
+        for (const auto& v : r) {
+            INFO("hdrf " << v.total(0).mean << " +- " << v.total(0).stderr_mean());
+            CHECK(v.total(0).stderr_mean() > 0);
+            CHECK(std::abs(v.total(0).mean - 0.3) < 4 * v.total(0).stderr_mean());
+            CHECK(std::abs(v.total(1).mean - 0.6) < 4 * v.total(1).stderr_mean());
+            CHECK(v.total(0).stderr_mean() < 0.01);
+        }
     }
 }
 

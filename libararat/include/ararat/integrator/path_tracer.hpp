@@ -145,8 +145,12 @@ private:
                 }
             }
 
-            // 4. Continue: stop when no band can contribute any more.
-            if (s_.max_order > 0 && k >= s_.max_order) return;
+            // 4. Continue: stop when no band can contribute any more. After the last kept
+            //    scattering only sky light can still arrive at this order (step 1 counts it as
+            //    order k; the next hit, order k + 1, is dropped there), so the path goes on one
+            //    segment when a sky is on: the isotropic sky has no other estimator, and a sky
+            //    map's sampling above is weighted by MIS against this one.
+            if (s_.max_order > 0 && k >= s_.max_order && !sky_on_) return;
             if (depth >= s_.max_depth) { ++counters.depth_limited; return; }
             if (s_.max_order == 0 && k >= s_.rr_start_order) {
                 const float q = std::min(1.f, throughput.max_value());
