@@ -1,5 +1,8 @@
 // run_job refuses bad input before tracing, with file:line messages (FORMATS §3, DESIGN §3).
+#include <sys/resource.h>
 #include <unistd.h>
+
+#include <csignal>
 
 #include <filesystem>
 #include <fstream>
@@ -71,6 +74,46 @@ TEST_CASE("run_job: no light, bad sky map, image for a non-imaging sensor", "[re
     CHECK(t.error({"output.image=\"x.exr\"", "sensor.type=albedo"}).find("albedo sensor makes no image") != std::string::npos);
     t.put("sun.dat", "500 1.0\n400 2.0\n");
     CHECK(t.error({"sun.irradiance=\"sun.dat\""}).find("sun.dat:2: wavelengths must increase") != std::string::npos);
+}
+
+TEST_CASE("run_job: a good result JSON is never replaced by a run whose JSON write fails", "[render]") {
+    // The second run gets as far as writing its (different) JSON, and the write fails half-way:
+    // RLIMIT_FSIZE caps every file below the new JSON's size (root is bound by it too). Written
+    // in place, the good file would now be truncated; written to a temporary and renamed, it is
+    // untouched and the temporary is gone.
+    Dir t;
+    t.put("job.toml", kJob);
+    t.put("m.matlib", "srm soil 0.3\n");
+    t.put("s.obj", "v 0 0 1\nv 0 0 0\nusemtl soil\nplane -2 -1\n");
+    const std::string out = (t.d / "r.json").string();
+    io::run_job(io::load_job((t.d / "job.toml").string(), {"output.json=\"r.json\""}));
+    std::ifstream in(out);
+    const std::string good((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    REQUIRE(good.size() > 200);
+    const std::vector<std::string> more{"output.json=\"r.json\"", "sensor.view_zenith_deg=[0, 10, 20, 30, 40]"};
+    rlimit old{};
+    REQUIRE(getrlimit(RLIMIT_FSIZE, &old) == 0);
+    rlimit cap = old;
+    cap.rlim_cur = rlim_t(good.size() / 2);
+    const auto old_handler = std::signal(SIGXFSZ, SIG_IGN);  // EFBIG instead of the signal
+    REQUIRE(setrlimit(RLIMIT_FSIZE, &cap) == 0);
+    const std::string e = t.error(more);
+    setrlimit(RLIMIT_FSIZE, &old);
+    std::signal(SIGXFSZ, old_handler);
+    INFO(e);
+    CHECK(e.find("r.json") != std::string::npos);
+    std::ifstream in2(out);
+    const std::string after((std::istreambuf_iterator<char>(in2)), std::istreambuf_iterator<char>());
+    CHECK(after == good);
+    int files = 0;
+    for (const auto& f : fs::directory_iterator(t.d)) files += f.path().filename().string().rfind(".r.json", 0) == 0;
+    CHECK(files == 0);
+    // and without the cap the same job replaces it
+    CHECK(t.error(more).empty());
+    std::ifstream in3(out);
+    const std::string replaced((std::istreambuf_iterator<char>(in3)), std::istreambuf_iterator<char>());
+    CHECK(replaced != good);
+    CHECK(replaced.size() > good.size());
 }
 
 TEST_CASE("run_job: a good result JSON is never replaced by a failed run", "[render]") {

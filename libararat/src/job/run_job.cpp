@@ -261,6 +261,10 @@ RunResult run_job(const JobSpec& job, const RunOptions& opt) {
     res.sensor = job.sensor.type;
     if (job.sensor.type == "albedo" && !job.output.image.empty())
         throw JobError(job.source, 0, "output.image: the albedo sensor makes no image (use brf or perspective)");
+#if !ARARAT_HAVE_IMAGE
+    if (!job.output.image.empty())  // before the render, not after it
+        throw JobError(job.source, 0, "output.image needs the OpenImageIO adapter (build with ARARAT_WITH_HEAVY)");
+#endif
 
     // 1. Bands and illumination (cheap; errors before the scene is read).
     WavebandSet bands = job.spectral.rsr.empty() ? WavebandSet::impulses(job.spectral.bands_nm)

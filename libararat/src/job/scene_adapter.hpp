@@ -26,11 +26,14 @@ public:
     /// world = traced + offset (re-centring, DESIGN §3).
     Vec3d offset() const { return g_.offset(); }
 
+    /// A plane is horizontal when its normal has no x or y component at all (one test for
+    /// both queries below: a normal whose z rounds to +-1 but with x or y != 0 is tilted).
+    static bool is_horizontal(const Plane& p) { return p.normal.x == 0 && p.normal.y == 0; }
     /// Height (world) of the highest horizontal infinite plane, if any.
     std::optional<double> horizontal_ground_z() const {
         std::optional<double> z;
         for (const auto& p : g_.planes())
-            if (std::abs(p.normal.z) == Real(1) || (p.normal.x == 0 && p.normal.y == 0)) {
+            if (is_horizontal(p)) {
                 const double pz = double(p.point.z) + g_.offset().z;
                 z = z ? std::max(*z, pz) : pz;
             }
@@ -38,7 +41,7 @@ public:
     }
     bool has_tilted_plane() const {
         for (const auto& p : g_.planes())
-            if (p.normal.x != 0 || p.normal.y != 0) return true;
+            if (!is_horizontal(p)) return true;
         return false;
     }
     std::size_t stored_primitives() const { return g_.stored_primitive_count(); }
