@@ -32,6 +32,7 @@
 #include "ararat/scene/build_geometry.hpp"
 #include "ararat/scene/synthetic.hpp"
 #include "ararat/scene/traceable.hpp"
+#include "ararat/tools/bench_util.hpp"
 #include "ararat/tools/parallel_tbb.hpp"
 #include "ararat/tools/ray_file.hpp"
 #include "ararat/tools/trace_file_rays.hpp"
@@ -88,26 +89,9 @@ RaySet make_rays(const std::string& name, const Bbox3<double>& b, std::size_t n,
     return s;
 }
 
-std::vector<std::string> split(const std::string& s) {
-    std::vector<std::string> out;
-    std::stringstream ss(s);
-    std::string item;
-    while (std::getline(ss, item, ','))
-        if (!item.empty()) out.push_back(item);
-    return out;
-}
-
-double median(std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v.empty() ? 0.0 : (v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]));
-}
-
-/// Process CPU seconds (all threads): robust against other load on a shared machine.
-double cpu_seconds() {
-    timespec ts;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
-}
+using tools::median;
+using tools::split_list;
+const auto cpu_seconds = tools::process_cpu_seconds;
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -152,7 +136,7 @@ int run_bench(const BenchOptions& o, const GlobalOptions& g) {
         synthetic::write_wavefront(d, os);
     }
     auto emit = [](const nlohmann::json& j) { std::cout << j.dump() << std::endl; };
-    const std::vector<std::string> thread_list = split(o.threads);
+    const std::vector<std::string> thread_list = split_list(o.threads);
     std::vector<int> threads;
     for (const auto& t : thread_list) threads.push_back(std::max(1, std::stoi(t)));
     const int reps = std::max(1, o.reps);
@@ -187,7 +171,7 @@ int run_bench(const BenchOptions& o, const GlobalOptions& g) {
     std::vector<RaySet> sets;
     Bbox3<double> box;
     if (!geom.bounds().empty()) box = Bbox3<double>(Vec3d(geom.bounds().lo) + geom.offset(), Vec3d(geom.bounds().hi) + geom.offset());
-    for (const auto& name : split(o.raysets)) {
+    for (const auto& name : split_list(o.raysets)) {
         RaySet s;
         if (!o.load_rays.empty()) {
             if (!tools::read_ray_file(o.load_rays + "/rays_" + name + ".bin", s.query, s.rays)) continue;

@@ -29,32 +29,16 @@
 #include <string>
 #include <vector>
 
+#include "ararat/tools/bench_util.hpp"
 #include "embree_scene.hpp"
 
 namespace {
 
 using namespace yardstick;
 
-std::vector<std::string> split(const std::string& s) {
-    std::vector<std::string> out;
-    std::stringstream ss(s);
-    std::string item;
-    while (std::getline(ss, item, ','))
-        if (!item.empty()) out.push_back(item);
-    return out;
-}
-
-/// Process CPU seconds (all threads): robust against other load on a shared machine.
-double cpu_seconds() {
-    timespec ts;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
-}
-
-double median(std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-}
+using ararat::tools::median;
+const auto split = ararat::tools::split_list;
+const auto cpu_seconds = ararat::tools::process_cpu_seconds;
 
 std::atomic<long long> g_bytes{0};
 bool monitor(void*, ssize_t bytes, bool) {

@@ -22,6 +22,7 @@
 
 #include "ararat/io/scene_reader.hpp"
 #include "ararat/scene/build_geometry.hpp"
+#include "ararat/tools/bench_util.hpp"
 #include "ararat/tools/parallel_tbb.hpp"
 #include "ararat/tools/trace_file_rays.hpp"
 #include "embree_scene.hpp"
@@ -30,20 +31,8 @@ namespace {
 
 using namespace yardstick;
 
-double thread_cpu_seconds() {
-    timespec ts;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
-}
-
-double quantile(std::vector<double> v, double q) {
-    if (v.empty()) return 0;
-    std::sort(v.begin(), v.end());
-    const double x = q * double(v.size() - 1);
-    const auto i = std::size_t(x);
-    const double f = x - double(i);
-    return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
-}
+using ararat::tools::quantile;
+using ararat::tools::thread_cpu_seconds;
 
 bool agree(const FileHit& a, const FileHit& b, bool occlusion) {
     if (occlusion) return a.prim == b.prim;
