@@ -40,8 +40,26 @@ struct Dir {
         return "";
     }
 };
+std::string read_file(const std::string& path) {
+    std::ifstream in(path);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
 const char* kJob = "[scene]\nobjects = \"s.obj\"\nmaterials = \"m.matlib\"\n[spectral]\nbands_nm = [650]\n"
                    "[sensor]\ntarget = [-1, -1, 1, 1]\n[sampling]\nrays_per_view = 10\n";
+/// A plane scene in t and one good run of kJob into t/r.json; returns that JSON.
+std::string good_json(const Dir& t) {
+    t.put("job.toml", kJob);
+    t.put("m.matlib", "srm soil 0.3\n");
+    t.put("s.obj", "v 0 0 1\nv 0 0 0\nusemtl soil\nplane -2 -1\n");
+    io::run_job(io::load_job((t.d / "job.toml").string(), {"output.json=\"r.json\""}));
+    return read_file((t.d / "r.json").string());
+}
+/// Temporary files the JSON writer left in t.
+int temp_files(const Dir& t) {
+    int files = 0;
+    for (const auto& f : fs::directory_iterator(t.d)) files += f.path().filename().string().rfind(".r.json", 0) == 0;
+    return files;
+}
 }  // namespace
 
 TEST_CASE("run_job: a material the scene uses but no library defines", "[render]") {
@@ -82,13 +100,8 @@ TEST_CASE("run_job: a good result JSON is never replaced by a run whose JSON wri
     // in place, the good file would now be truncated; written to a temporary and renamed, it is
     // untouched and the temporary is gone.
     Dir t;
-    t.put("job.toml", kJob);
-    t.put("m.matlib", "srm soil 0.3\n");
-    t.put("s.obj", "v 0 0 1\nv 0 0 0\nusemtl soil\nplane -2 -1\n");
     const std::string out = (t.d / "r.json").string();
-    io::run_job(io::load_job((t.d / "job.toml").string(), {"output.json=\"r.json\""}));
-    std::ifstream in(out);
-    const std::string good((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::string good = good_json(t);
     REQUIRE(good.size() > 200);
     const std::vector<std::string> more{"output.json=\"r.json\"", "sensor.view_zenith_deg=[0, 10, 20, 30, 40]"};
     rlimit old{};
@@ -102,37 +115,21 @@ TEST_CASE("run_job: a good result JSON is never replaced by a run whose JSON wri
     std::signal(SIGXFSZ, old_handler);
     INFO(e);
     CHECK(e.find("r.json") != std::string::npos);
-    std::ifstream in2(out);
-    const std::string after((std::istreambuf_iterator<char>(in2)), std::istreambuf_iterator<char>());
-    CHECK(after == good);
-    int files = 0;
-    for (const auto& f : fs::directory_iterator(t.d)) files += f.path().filename().string().rfind(".r.json", 0) == 0;
-    CHECK(files == 0);
+    CHECK(read_file(out) == good);
+    CHECK(temp_files(t) == 0);
     // and without the cap the same job replaces it
     CHECK(t.error(more).empty());
-    std::ifstream in3(out);
-    const std::string replaced((std::istreambuf_iterator<char>(in3)), std::istreambuf_iterator<char>());
+    const std::string replaced = read_file(out);
     CHECK(replaced != good);
     CHECK(replaced.size() > good.size());
 }
 
 TEST_CASE("run_job: a good result JSON is never replaced by a failed run", "[render]") {
     Dir t;
-    t.put("job.toml", kJob);
-    t.put("m.matlib", "srm soil 0.3\n");
-    t.put("s.obj", "v 0 0 1\nv 0 0 0\nusemtl soil\nplane -2 -1\n");
-    const std::string out = (t.d / "r.json").string();
-    io::run_job(io::load_job((t.d / "job.toml").string(), {"output.json=\"r.json\""}));
-    std::ifstream in(out);
-    const std::string good((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::string good = good_json(t);
     REQUIRE(good.find("\"brf\"") != std::string::npos);
     t.put("s.obj", "v 0 0 1\nv 0 0 0\nusemtl soil\nplane -2 -9\n");  // index out of range
     CHECK(!t.error({"output.json=\"r.json\""}).empty());
-    std::ifstream in2(out);
-    const std::string after((std::istreambuf_iterator<char>(in2)), std::istreambuf_iterator<char>());
-    CHECK(after == good);
-    // no temporary files left behind
-    int files = 0;
-    for (const auto& e : fs::directory_iterator(t.d)) files += e.path().filename().string().rfind(".r.json", 0) == 0;
-    CHECK(files == 0);
+    CHECK(read_file((t.d / "r.json").string()) == good);
+    CHECK(temp_files(t) == 0);  // no temporary files left behind
 }
