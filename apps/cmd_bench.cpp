@@ -91,7 +91,7 @@ RaySet make_rays(const std::string& name, const Bbox3<double>& b, std::size_t n,
 
 using tools::median;
 using tools::split_list;
-const auto cpu_seconds = tools::process_cpu_seconds;
+using tools::process_cpu_seconds;
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -148,11 +148,11 @@ int run_bench(const BenchOptions& o, const GlobalOptions& g) {
         std::vector<double> times, cpu;
         const int build_reps = d.triangles.size() + d.discs.size() > 200000 ? std::min(reps, 3) : reps;
         for (int r = 0; r < build_reps; ++r) {
-            const double c0 = cpu_seconds();
+            const double c0 = process_cpu_seconds();
             const auto t0 = std::chrono::steady_clock::now();
             arena.execute([&] { geom = build_scene_geometry(d, {}, BenchTbbExecutor{}); });
             times.push_back(seconds_since(t0));
-            cpu.push_back(cpu_seconds() - c0);
+            cpu.push_back(process_cpu_seconds() - c0);
         }
         emit({{"type", "build"}, {"tracer", "ararat"}, {"scene", label}, {"threads", t},
               {"median_s", median(times)}, {"cpu_s", median(cpu)}, {"reps", build_reps}});
@@ -199,7 +199,7 @@ int run_bench(const BenchOptions& o, const GlobalOptions& g) {
             std::size_t n_hit = 0;
             for (int r = 0; r < reps; ++r) {
                 std::atomic<std::size_t> hit_count{0};
-                const double c0 = cpu_seconds();
+                const double c0 = process_cpu_seconds();
                 const auto t0 = std::chrono::steady_clock::now();
                 arena.execute([&] {
                     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, rays.size(), 1024),
@@ -213,7 +213,7 @@ int run_bench(const BenchOptions& o, const GlobalOptions& g) {
                                       });
                 });
                 times.push_back(seconds_since(t0));
-                cpu.push_back(cpu_seconds() - c0);
+                cpu.push_back(process_cpu_seconds() - c0);
                 n_hit = hit_count;
             }
             const double med = median(times);

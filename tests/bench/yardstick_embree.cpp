@@ -37,8 +37,8 @@ namespace {
 using namespace yardstick;
 
 using ararat::tools::median;
-const auto split = ararat::tools::split_list;
-const auto cpu_seconds = ararat::tools::process_cpu_seconds;
+using ararat::tools::process_cpu_seconds;
+using ararat::tools::split_list;
 
 std::atomic<long long> g_bytes{0};
 bool monitor(void*, ssize_t bytes, bool) {
@@ -72,7 +72,7 @@ int main(int argc, char** argv) {
     const Mesh mesh = read_obj(obj);
     const std::size_t n_tri = mesh.idx.size() / 3;
     std::vector<int> threads;
-    for (const auto& t : split(threads_s)) threads.push_back(std::max(1, std::stoi(t)));
+    for (const auto& t : split_list(threads_s)) threads.push_back(std::max(1, std::stoi(t)));
 
     // Build time per thread count (device limited to that many threads), median over reps.
     RTCScene scene = nullptr;
@@ -95,11 +95,11 @@ int main(int argc, char** argv) {
             if (scene) rtcReleaseScene(scene);
             scene = nullptr;
             const long long before = g_bytes;
-            const double c0 = cpu_seconds();
+            const double c0 = process_cpu_seconds();
             const auto t0 = std::chrono::steady_clock::now();
             arena.execute([&] { scene = build_scene(dev, mesh, quality); });
             times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-            cpu.push_back(cpu_seconds() - c0);
+            cpu.push_back(process_cpu_seconds() - c0);
             scene_bytes = g_bytes - before;
         }
         std::printf("{\"type\":\"build\",\"tracer\":\"embree\",\"scene\":\"%s\",\"threads\":%d,\"median_s\":%.6g,\"cpu_s\":%.6g,\"reps\":%d}\n",
@@ -117,7 +117,7 @@ int main(int argc, char** argv) {
                 double(scene_bytes) / double(std::max<std::size_t>(n_tri, 1)));
     std::fflush(stdout);
 
-    for (const auto& name : split(raysets)) {
+    for (const auto& name : split_list(raysets)) {
         std::uint32_t query = 0;
         std::vector<FileRay> rays;
         if (!ararat::tools::read_ray_file(load_rays + "/rays_" + name + ".bin", query, rays)) continue;
@@ -128,7 +128,7 @@ int main(int argc, char** argv) {
             std::size_t n_hit = 0;
             for (int r = 0; r < reps; ++r) {
                 std::atomic<std::size_t> hit_count{0};
-                const double c0 = cpu_seconds();
+                const double c0 = process_cpu_seconds();
                 const auto t0 = std::chrono::steady_clock::now();
                 arena.execute([&] {
                     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, rays.size(), 1024), [&](const tbb::blocked_range<std::size_t>& br) {
@@ -143,7 +143,7 @@ int main(int argc, char** argv) {
                     });
                 });
                 times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-                cpu.push_back(cpu_seconds() - c0);
+                cpu.push_back(process_cpu_seconds() - c0);
                 n_hit = hit_count;
             }
             const double med = median(times);

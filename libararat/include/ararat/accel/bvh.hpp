@@ -153,7 +153,7 @@ private:
     /// Starts loading every cache line of inner node r (a GCC/Clang builtin: no header). Done
     /// for every inner child entered, the nearest too, which the next iteration tests at once:
     /// its four lines are then requested together, the child-reference line included, instead
-    /// of that line after the slab test (measured 1.03-1.10x at 10^5-10^6 triangles).
+    /// of that line after the slab test (1.03-1.12x at 10^5-10^6 triangles, paired yardstick).
     void prefetch_node(NodeRef r) const {
         if (is_leaf(r)) return;
         const char* p = reinterpret_cast<const char*>(&nodes_[r]);

@@ -6,7 +6,8 @@
 /// transparent huge pages (when /sys/kernel/mm/transparent_hugepage/enabled is "always" or
 /// "madvise", as on Debian). With
 /// 4 KiB pages a scene of 10^6 triangles (~56 MB of nodes and packets) misses the TLB on most
-/// node visits; huge pages measured 1.1-1.2x on incoherent and shadow rays there
+/// node visits; huge pages gave ~1.15x on incoherent and shadow rays there (0.98-1.29x over
+/// eight paired comparisons)
 /// (tests/bench/README.md). Smaller blocks come from operator new as usual.
 #include <cstddef>
 #include <cstdlib>  // free; posix_memalign (POSIX, via glibc)
