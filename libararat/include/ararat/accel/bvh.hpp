@@ -5,6 +5,7 @@
 /// the caller passes one box per primitive and, at trace time, a leaf callable that tests a
 /// primitive by its index in that box span.
 #include <algorithm>
+#include <bit>
 #ifdef ARARAT_BVH_STATS
 #include <atomic>
 #endif
@@ -37,6 +38,13 @@ inline BvhStats& bvh_stats() {
     return s;
 }
 #endif
+
+/// Where the leaves' payloads live, for prefetching: payload number k (see
+/// Bvh::renumber_leaves) starts at base + k * stride. Default: unknown (no leaf prefetch).
+struct LeafMemory {
+    const void* base = nullptr;
+    std::size_t stride = 0;
+};
 
 class Bvh {
 public:
@@ -87,17 +95,18 @@ public:
     /// Closest hit, one call per leaf: leaf(first, count, ray) tests the items
     /// primitive_indices()[first .. first + count) (count <= max_leaf_size), with the same
     /// contract as intersect's per-primitive callable (true iff a hit lowered ray.t_max).
-    /// For packet tests of a leaf's primitives.
+    /// For packet tests of a leaf's primitives. With leaf_memory (after renumber_leaves: where
+    /// payload `first` lives), entered leaves' payloads are prefetched as nodes are.
     template <class Leaf>
-    bool intersect_leaves(Ray& ray, Leaf&& leaf) const {
-        return traverse<true>(ray, leaf);
+    bool intersect_leaves(Ray& ray, Leaf&& leaf, const LeafMemory& leaf_memory = {}) const {
+        return traverse<true>(ray, leaf, leaf_memory);
     }
     /// Any hit, one call per leaf: leaf(first, count, ray) returns whether one of the leaf's
     /// items blocks the segment (it must not change ray).
     template <class Leaf>
-    bool occluded_leaves(const Ray& ray, Leaf&& leaf) const {
+    bool occluded_leaves(const Ray& ray, Leaf&& leaf, const LeafMemory& leaf_memory = {}) const {
         Ray r = ray;
-        return traverse<false>(r, leaf);
+        return traverse<false>(r, leaf, leaf_memory);
     }
 
     /// Union of the boxes of the primitives in the hierarchy (empty if none).
@@ -138,7 +147,7 @@ public:
 
 private:
     template <bool Closest, class Leaf>
-    bool traverse(Ray& ray, Leaf& leaf) const;
+    bool traverse(Ray& ray, Leaf& leaf, const LeafMemory& leaf_memory = {}) const;
 
     int collapse(const std::vector<detail::BinaryNode>& bin, std::uint32_t b, int depth);
     /// Slot `slot` of node: box (exactly) and ref.
@@ -150,13 +159,21 @@ private:
         }
         n.child[slot] = ref;
     }
-    /// Starts loading every cache line of inner node r (a GCC/Clang builtin: no header). Done
-    /// for every inner child entered, the nearest too, which the next iteration tests at once:
-    /// its four lines are then requested together, the child-reference line included, instead
-    /// of that line after the slab test (1.03-1.12x at 10^5-10^6 triangles, paired yardstick).
-    void prefetch_node(NodeRef r) const {
-        if (is_leaf(r)) return;
-        const char* p = reinterpret_cast<const char*>(&nodes_[r]);
+    /// Starts loading the cache lines of child r: an inner node's four, or for a leaf the four
+    /// lines from the start of its payload at leaf_base + first * leaf_stride (which cover a
+    /// 160-byte triangle packet wherever it starts). Branch-free: a leaf without known payload
+    /// memory gets leaf_base = the root node and stride 0 (in cache; callgrind counted 2.4
+    /// mispredictions per incoherent ray on an is_leaf branch here). Done for every child
+    /// entered, the nearest too, which the next iteration tests at once: its lines are then
+    /// requested together, the child-reference line included, instead of that line after the
+    /// slab test (1.03-1.12x at 10^5-10^6 triangles, paired yardstick). Prefetching the leaf
+    /// packets too gave 1.2-1.5x at 10^6 triangles, 1.03-1.08x at 10^4-10^5.
+    [[gnu::always_inline]] static void prefetch_child(NodeRef r, const BvhNode* nodes, const char* leaf_base,
+                                                      std::size_t leaf_stride) {
+        // Integer addresses: only the one selected is a real position (no out-of-range pointer).
+        const std::uintptr_t node = std::uintptr_t(nodes) + std::uintptr_t(r) * sizeof(BvhNode);
+        const std::uintptr_t leaf = std::uintptr_t(leaf_base) + std::uintptr_t(leaf_first(r)) * leaf_stride;
+        const char* p = reinterpret_cast<const char*>(is_leaf(r) ? leaf : node);
         for (std::size_t k = 0; k < sizeof(BvhNode); k += 64) __builtin_prefetch(p + k);
     }
     std::uint32_t new_node() {
@@ -259,7 +276,7 @@ inline int Bvh::collapse(const std::vector<detail::BinaryNode>& bin, std::uint32
 /// their entry distances; on pop, skip entries that start beyond the closest hit so far.
 /// Leaves appear among the children, so primitive boxes are ordered the same way.
 template <bool Closest, class Leaf>
-bool Bvh::traverse(Ray& ray, Leaf& leaf) const {
+bool Bvh::traverse(Ray& ray, Leaf& leaf, const LeafMemory& leaf_memory) const {
     if (nodes_.empty()) return false;
     // A NaN origin or direction would pass every slab test (comparisons with NaN are false).
     if (!is_finite(ray.org) || ray.dir.x != ray.dir.x || ray.dir.y != ray.dir.y || ray.dir.z != ray.dir.z)
@@ -268,14 +285,19 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf) const {
     if (ray.t_min < Real(0)) [[unlikely]] {  // the node test needs t_min >= 0 (NodeRay)
         Ray r = ray;
         r.t_min = Real(0);
-        const bool h = traverse<Closest>(r, leaf);
+        const bool h = traverse<Closest>(r, leaf, leaf_memory);
         ray.t_max = r.t_max;
         return h;
     }
-    struct Entry {
-        NodeRef ref;
-        Real dist;
+    // Stack entries are one 64-bit word: the entry distance's bits (a float >= +0, which
+    // orders as the float does) above the node reference; one store per push and one load per
+    // pop, and the sort moves whole words (a {ref, float} pair was written as two 4-byte
+    // stores and moved as 8 bytes, which the store buffer cannot forward; same speed measured).
+    using Entry = std::uint64_t;
+    auto entry = [](NodeRef r, std::int32_t dist_bits) __attribute__((always_inline)) {
+        return (Entry(std::uint32_t(dist_bits)) << 32) | r;
     };
+    auto dist_of = [](Entry e) __attribute__((always_inline)) { return std::int32_t(e >> 32); };
     Entry stack[kStackSize];
     int sp = 0;
     const NodeRay nr(ray);
@@ -283,8 +305,16 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf) const {
     // whose computed entry rounds just past a primitive's computed t is still opened.
     constexpr Real kPad = Real(1) + Real(32) * kMachineEps<Real>;
     Real t_cull = ray.t_max * kPad;
+    std::int32_t t_cull_bits = std::bit_cast<std::int32_t>(t_cull);
     Simd<std::int32_t> t_cull_v = node_distance_bits(t_cull);
     const BvhNode* const nodes = nodes_.data();
+    // Without leaf memory a leaf "prefetches" the root, which is in cache.
+    const char* const leaf_base = leaf_memory.base ? static_cast<const char*>(leaf_memory.base)
+                                                   : reinterpret_cast<const char*>(nodes);
+    const std::size_t leaf_stride = leaf_memory.base ? leaf_memory.stride : 0;
+    auto prefetch_node = [&](NodeRef r) __attribute__((always_inline)) {
+        prefetch_child(r, nodes, leaf_base, leaf_stride);
+    };
     bool hit = false;
     NodeRef ref = 0;
     for (;;) {
@@ -292,7 +322,7 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf) const {
 #ifdef ARARAT_BVH_STATS
             bvh_stats().nodes.fetch_add(1, std::memory_order_relaxed);
 #endif
-            Simd<Real> t_entry;
+            Simd<std::int32_t> t_entry;
             const BvhNode& n = nodes[ref];
             unsigned mask = intersect_children(n, nr, t_cull_v, t_entry);
             if (mask != 0) {
@@ -307,7 +337,7 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf) const {
                 mask &= mask - 1;
                 if (mask == 0) {  // two children: push the farther, go to the nearer
                     NodeRef near = n.child[first], far = n.child[second];
-                    Real d_far = t_entry[second];
+                    std::int32_t d_far = t_entry[second];
                     if constexpr (Closest) {
                         if (t_entry[second] < t_entry[first]) {
                             std::swap(near, far);
@@ -316,7 +346,7 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf) const {
                     }
                     prefetch_node(far);
                     prefetch_node(near);
-                    stack[sp++] = {far, d_far};
+                    stack[sp++] = entry(far, d_far);
                     ref = near;
                     continue;
                 }
@@ -325,7 +355,7 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf) const {
                 auto push = [&](int i) __attribute__((always_inline)) {
                     const NodeRef c = n.child[i];
                     prefetch_node(c);
-                    stack[sp++] = {c, t_entry[i]};
+                    stack[sp++] = entry(c, t_entry[i]);
                 };
                 push(first);
                 push(second);
@@ -335,14 +365,15 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf) const {
                     push(i);
                 } while (mask != 0);
                 if constexpr (Closest) {
-                    for (int i = base + 1; i < sp; ++i) {  // insertion sort of <= kBvhWidth
+                    for (int i = base + 1; i < sp; ++i) {  // insertion sort of <= kBvhWidth, stable
                         const Entry e = stack[i];
+                        const std::int32_t d = dist_of(e);
                         int j = i;
-                        for (; j > base && stack[j - 1].dist < e.dist; --j) stack[j] = stack[j - 1];
+                        for (; j > base && dist_of(stack[j - 1]) < d; --j) stack[j] = stack[j - 1];
                         stack[j] = e;
                     }
                 }
-                ref = stack[--sp].ref;
+                ref = NodeRef(stack[--sp]);
                 continue;
             }
         } else {
@@ -355,15 +386,16 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf) const {
                 if constexpr (!Closest) return true;
                 hit = true;
                 t_cull = ray.t_max * kPad;
+                t_cull_bits = std::bit_cast<std::int32_t>(t_cull);
                 t_cull_v = node_distance_bits(t_cull);
             }
         }
         // Pop the next candidate that may still hold a closer hit.
         for (;;) {
             if (sp == 0) return hit;
-            const Entry& e = stack[--sp];
-            if (!Closest || e.dist <= t_cull) {
-                ref = e.ref;
+            const Entry e = stack[--sp];
+            if (!Closest || dist_of(e) <= t_cull_bits) {
+                ref = NodeRef(e);
                 break;
             }
         }

@@ -116,11 +116,13 @@ inline Simd<std::int32_t> node_distance_bits(Real t) { return Simd<std::int32_t>
 
 /// Slab test of the ray segment [max(r.t_min, 0), t_max] (t_max as node_distance_bits, in every
 /// lane) against every child box of n. Returns the mask of children entered and, in t_entry,
-/// each child's entry distance (max of t_min and the near-plane distances; a float >= +0).
+/// the bit pattern of each child's entry distance (max of t_min and the near-plane distances;
+/// a float >= +0, so its bits order as the floats do).
 /// See NodeRay for why the integer reductions are exact and NaN-safe.
 /// Always inlined: GCC 12 otherwise calls it and spills the traversal state around every node.
 [[gnu::always_inline]] inline unsigned intersect_children(const BvhNode& n, const NodeRay& r,
-                                                           const Simd<std::int32_t>& t_max, Simd<Real>& t_entry) {
+                                                           const Simd<std::int32_t>& t_max,
+                                                           Simd<std::int32_t>& t_entry) {
     using V = Simd<Real>;
     using I = Simd<std::int32_t>;
     static_assert(offsetof(BvhNode, b) == 0, "rows at the start of the node");
@@ -142,7 +144,7 @@ inline Simd<std::int32_t> node_distance_bits(Real t) { return Simd<std::int32_t>
     const I n01 = tn[0] > tn[1] ? tn[0] : tn[1], n2 = tn[2] > r.t_min ? tn[2] : r.t_min;
     const I f01 = tf[0] < tf[1] ? tf[0] : tf[1], f2 = tf[2] < t_max ? tf[2] : t_max;
     const I t0 = n01 > n2 ? n01 : n2, t1 = f01 < f2 ? f01 : f2;
-    t_entry = reinterpret_cast<V>(t0);
+    t_entry = t0;
     return lane_mask(t0 <= t1);
 }
 

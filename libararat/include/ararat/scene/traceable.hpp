@@ -248,7 +248,7 @@ private:
                 if (l < 0) return false;
                 record(b.item[l], h, r);
                 return true;
-            });
+            }, leaf_memory(blocks));
         };
         if (pr.packing == Prototype::Packing::triangles) return packed(pr.triangle_blocks, TrianglePacketRay(ray));
         if (pr.packing == Prototype::Packing::discs) return packed(pr.disc_blocks, DiscPacketRay(ray));
@@ -285,7 +285,7 @@ private:
             return pr.bvh.occluded_leaves(ray, [&](std::uint32_t block, std::uint32_t count, const Ray& r)
                                                    __attribute__((always_inline)) -> bool {
                 return occluded_block(blocks[block], int(count), r, packet_ray);
-            });
+            }, leaf_memory(blocks));
         };
         if (pr.packing == Prototype::Packing::triangles) return packed(pr.triangle_blocks, TrianglePacketRay(ray));
         if (pr.packing == Prototype::Packing::discs) return packed(pr.disc_blocks, DiscPacketRay(ray));
@@ -305,6 +305,12 @@ private:
                 return false;
             }
         });
+    }
+
+    /// Where a packed prototype's leaf packets are, for the traversal to prefetch them.
+    template <class Blocks>
+    static accel::LeafMemory leaf_memory(const Blocks& blocks) {
+        return {blocks.data(), sizeof(blocks[0])};
     }
 
     /// The triangle test's per-ray constants, once per ray and prototype level (skipped, i.e.
