@@ -161,9 +161,10 @@ private:
     }
     /// Starts loading the cache lines of child r: an inner node's four, or for a leaf the four
     /// lines from the start of its payload at leaf_base + first * leaf_stride (which cover a
-    /// 160-byte triangle packet wherever it starts). Branch-free: a leaf without known payload
-    /// memory gets leaf_base = the root node and stride 0 (in cache; callgrind counted 2.4
-    /// mispredictions per incoherent ray on an is_leaf branch here). Done for every child
+    /// 160-byte triangle packet wherever it starts). A leaf without known payload memory gets
+    /// leaf_base = the root node and stride 0 (in cache). (GCC compiles the select as a branch,
+    /// which follows the traversal's own is_leaf test; a forced arithmetic select measured the
+    /// same.) Done for every child
     /// entered, the nearest too, which the next iteration tests at once: its lines are then
     /// requested together, the child-reference line included, instead of that line after the
     /// slab test (1.03-1.12x at 10^5-10^6 triangles, paired yardstick). Prefetching the leaf
