@@ -299,7 +299,7 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf, const LeafMemory& leaf_memory) const {
         return (Entry(std::uint32_t(dist_bits)) << 32) | r;
     };
     auto dist_of = [](Entry e) __attribute__((always_inline)) { return std::int32_t(e >> 32); };
-    Entry stack[kStackSize];
+    Entry stack[kStackSize + kBvhWidth];  // + kBvhWidth: the sort writes 8 entries at the top
     int sp = 0;
     const NodeRay nr(ray);
     // Conservative culling distance: the closest hit's t padded by 16 ulps, so that a box
@@ -350,6 +350,53 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf, const LeafMemory& leaf_memory) const {
                     stack[sp++] = entry(far, d_far);
                     ref = near;
                     continue;
+                }
+                if constexpr (Closest) {
+#ifndef ARARAT_INSERTION_SORT
+                    // Three or more: sort in registers. Keys are the entry distances' bits with
+                    // the slot in the low 3 bits (unique; a truncated distance only opens a box
+                    // sooner), lanes not entered INT_MIN; a 19-comparator network (depth 6)
+                    // sorts them decreasing, and all eight entries are written at the stack top
+                    // (those past the entered count are overwritten later): farthest at the
+                    // bottom, the nearest, the next node, just above the new top.
+                    using I = Simd<std::int32_t>;
+                    const unsigned entered = mask | (1u << first) | (1u << second);
+                    const I lane = {0, 1, 2, 3, 4, 5, 6, 7};
+                    const I lane_bit = {1, 2, 4, 8, 16, 32, 64, 128};
+                    const I in = (lane_bit & std::int32_t(entered)) != 0;
+                    I k = in ? ((t_entry & ~7) | lane) : I{} + std::numeric_limits<std::int32_t>::min();
+                    // Compare-exchange of lanes i < j paired by the permutation: i takes the max.
+                    auto layer = [&](const I p, const I take_max) __attribute__((always_inline)) {
+                        k = take_max ? (k > p ? k : p) : (k > p ? p : k);
+                    };
+                    layer(shuffle<2, 3, 0, 1, 6, 7, 4, 5>(k), I{-1, -1, 0, 0, -1, -1, 0, 0});
+                    layer(shuffle<4, 5, 6, 7, 0, 1, 2, 3>(k), I{-1, -1, -1, -1, 0, 0, 0, 0});
+                    layer(shuffle<1, 0, 3, 2, 5, 4, 7, 6>(k), I{-1, 0, -1, 0, -1, 0, -1, 0});
+                    layer(shuffle<0, 1, 4, 5, 2, 3, 6, 7>(k), I{0, 0, -1, -1, 0, 0, 0, 0});
+                    layer(shuffle<0, 4, 2, 6, 1, 5, 3, 7>(k), I{0, -1, 0, -1, 0, 0, 0, 0});
+                    layer(shuffle<0, 2, 1, 4, 3, 6, 5, 7>(k), I{0, -1, 0, -1, 0, -1, 0, 0});
+                    using U = Simd<std::uint32_t>;
+                    U children;
+                    std::memcpy(&children, n.child, sizeof children);
+                    const U refs = permute(children, U(k & 7));
+                    const U dist = U(k & ~7);
+                    // Entries are (dist << 32 | ref): in memory ref, dist, ref, dist, ...
+                    const U e_lo = shuffle2<0, 8, 1, 9, 2, 10, 3, 11>(refs, dist);
+                    const U e_hi = shuffle2<4, 12, 5, 13, 6, 14, 7, 15>(refs, dist);
+                    static_assert(std::endian::native == std::endian::little, "entry layout");
+                    std::memcpy(stack + sp, &e_lo, sizeof e_lo);
+                    std::memcpy(stack + sp + 4, &e_hi, sizeof e_hi);
+                    do {
+                        const int i = std::countr_zero(mask);
+                        mask &= mask - 1;
+                        prefetch_node(n.child[i]);
+                    } while (mask != 0);
+                    prefetch_node(n.child[first]);
+                    prefetch_node(n.child[second]);
+                    sp += std::popcount(entered) - 1;
+                    ref = NodeRef(stack[sp]);
+                    continue;
+#endif
                 }
                 // More: push all, sort the pushed run by decreasing entry (nearest on top).
                 const int base = sp;

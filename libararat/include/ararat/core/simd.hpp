@@ -6,6 +6,7 @@
 /// scalar code written the same way (the project builds with -ffp-contract=off), so a packet
 /// test can be bit-identical to its scalar original.
 #include <cstdint>
+#include <type_traits>
 
 namespace ararat {
 
@@ -42,6 +43,45 @@ inline unsigned lane_mask(const M& m) {
     unsigned bits = 0;
     for (int i = 0; i < int(sizeof(M) / sizeof(m[0])); ++i) bits |= unsigned(m[i] & 1) << i;
     return bits;
+}
+
+/// Lanes of v in the constant order P... (lane i of the result is v[P_i]).
+template <int... P, class V>
+[[gnu::always_inline]] inline V shuffle(const V& v) {
+    static_assert(sizeof...(P) * sizeof(v[0]) == sizeof(V), "one index per lane");
+#if defined(__clang__)
+    return __builtin_shufflevector(v, v, P...);
+#else
+    using Index = Simd<std::conditional_t<sizeof(v[0]) == 8, std::int64_t, std::int32_t>, int(sizeof...(P))>;
+    return __builtin_shuffle(v, Index{P...});
+#endif
+}
+
+/// Lanes of the concatenation a, b in the constant order P... (index i < lanes picks a[i],
+/// lanes + i picks b[i]).
+template <int... P, class V>
+[[gnu::always_inline]] inline V shuffle2(const V& a, const V& b) {
+    static_assert(sizeof...(P) * sizeof(a[0]) == sizeof(V), "one index per lane");
+#if defined(__clang__)
+    return __builtin_shufflevector(a, b, P...);
+#else
+    using Index = Simd<std::conditional_t<sizeof(a[0]) == 8, std::int64_t, std::int32_t>, int(sizeof...(P))>;
+    return __builtin_shuffle(a, b, Index{P...});
+#endif
+}
+
+/// Lanes of v in the run-time order idx (lane i of the result is v[idx[i] mod lanes]); idx has
+/// v's lane count and lane width.
+template <class V, class Index>
+[[gnu::always_inline]] inline V permute(const V& v, const Index& idx) {
+#if defined(__clang__)
+    constexpr int n = int(sizeof(V) / sizeof(v[0]));
+    V r;
+    for (int i = 0; i < n; ++i) r[i] = v[idx[i] & (n - 1)];
+    return r;
+#else
+    return __builtin_shuffle(v, idx);
+#endif
 }
 
 }  // namespace ararat
