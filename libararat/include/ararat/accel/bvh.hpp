@@ -352,7 +352,6 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf, const LeafMemory& leaf_memory) const {
                     continue;
                 }
                 if constexpr (Closest) {
-#ifndef ARARAT_INSERTION_SORT
                     // Three or more: sort in registers. Keys are the entry distances' bits with
                     // the slot in the low 3 bits (unique; a truncated distance only opens a box
                     // sooner), lanes not entered INT_MIN; a 19-comparator network (depth 6)
@@ -396,30 +395,20 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf, const LeafMemory& leaf_memory) const {
                     sp += std::popcount(entered) - 1;
                     ref = NodeRef(stack[sp]);
                     continue;
-#endif
-                }
-                // More: push all, sort the pushed run by decreasing entry (nearest on top).
-                const int base = sp;
-                auto push = [&](int i) __attribute__((always_inline)) {
-                    const NodeRef c = n.child[i];
-                    prefetch_node(c);
-                    stack[sp++] = entry(c, t_entry[i]);
-                };
-                push(first);
-                push(second);
-                do {
-                    const int i = std::countr_zero(mask);
-                    mask &= mask - 1;
-                    push(i);
-                } while (mask != 0);
-                if constexpr (Closest) {
-                    for (int i = base + 1; i < sp; ++i) {  // insertion sort of <= kBvhWidth, stable
-                        const Entry e = stack[i];
-                        const std::int32_t d = dist_of(e);
-                        int j = i;
-                        for (; j > base && dist_of(stack[j - 1]) < d; --j) stack[j] = stack[j - 1];
-                        stack[j] = e;
-                    }
+                } else {
+                    // Any hit: push them all unordered and go to the last.
+                    auto push = [&](int i) __attribute__((always_inline)) {
+                        const NodeRef c = n.child[i];
+                        prefetch_node(c);
+                        stack[sp++] = entry(c, t_entry[i]);
+                    };
+                    push(first);
+                    push(second);
+                    do {
+                        const int i = std::countr_zero(mask);
+                        mask &= mask - 1;
+                        push(i);
+                    } while (mask != 0);
                 }
                 ref = NodeRef(stack[--sp]);
                 continue;
