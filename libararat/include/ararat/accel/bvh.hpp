@@ -164,18 +164,18 @@ private:
     /// 160-byte triangle packet wherever it starts). A leaf without known payload memory gets
     /// leaf_base = the root node and stride 0 (in cache). (GCC compiles the select as a branch,
     /// which follows the traversal's own is_leaf test; a forced arithmetic select measured the
-    /// same.) Done for every child
-    /// entered, the nearest too, which the next iteration tests at once: its lines are then
-    /// requested together, the child-reference line included, instead of that line after the
+    /// same.) Done for every child entered, the nearest too, which the next iteration tests at
+    /// once: its lines are then requested together, the child-reference line included, instead of that line after the
     /// slab test (1.03-1.12x at 10^5-10^6 triangles, paired yardstick). Prefetching the leaf
     /// packets too gave 1.2-1.5x at 10^6 triangles, 1.03-1.08x at 10^4-10^5.
     [[gnu::always_inline]] static void prefetch_child(NodeRef r, const BvhNode* nodes, const char* leaf_base,
                                                       std::size_t leaf_stride) {
-        // Integer addresses: only the one selected is a real position (no out-of-range pointer).
+        // Integer addresses, no pointer arithmetic: the unselected one, and the lines past the
+        // end of the last packet, need not be inside any array (a prefetch never faults).
         const std::uintptr_t node = std::uintptr_t(nodes) + std::uintptr_t(r) * sizeof(BvhNode);
         const std::uintptr_t leaf = std::uintptr_t(leaf_base) + std::uintptr_t(leaf_first(r)) * leaf_stride;
-        const char* p = reinterpret_cast<const char*>(is_leaf(r) ? leaf : node);
-        for (std::size_t k = 0; k < sizeof(BvhNode); k += 64) __builtin_prefetch(p + k);
+        const std::uintptr_t a = is_leaf(r) ? leaf : node;
+        for (std::size_t k = 0; k < sizeof(BvhNode); k += 64) __builtin_prefetch(reinterpret_cast<const void*>(a + k));
     }
     std::uint32_t new_node() {
         BvhNode n;
@@ -299,7 +299,9 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf, const LeafMemory& leaf_memory) const {
         return (Entry(std::uint32_t(dist_bits)) << 32) | r;
     };
     auto dist_of = [](Entry e) __attribute__((always_inline)) { return std::int32_t(e >> 32); };
-    Entry stack[kStackSize + kBvhWidth];  // + kBvhWidth: the sort writes 8 entries at the top
+    // kStackSize covers the deepest path (sp <= 7 (depth - 1) when a node is tested); the sort
+    // writes all kBvhWidth lanes from sp, so kBvhWidth more (at least 7 are needed) for margin.
+    Entry stack[kStackSize + kBvhWidth];
     int sp = 0;
     const NodeRay nr(ray);
     // Conservative culling distance: the closest hit's t padded by 16 ulps, so that a box
@@ -358,6 +360,7 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf, const LeafMemory& leaf_memory) const {
                     // sorts them decreasing, and all eight entries are written at the stack top
                     // (those past the entered count are overwritten later): farthest at the
                     // bottom, the nearest, the next node, just above the new top.
+                    static_assert(kBvhWidth == 8, "the network and the 3 slot bits are for 8 children");
                     using I = Simd<std::int32_t>;
                     const unsigned entered = mask | (1u << first) | (1u << second);
                     const I lane = {0, 1, 2, 3, 4, 5, 6, 7};
