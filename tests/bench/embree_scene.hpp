@@ -22,10 +22,50 @@ namespace yardstick {
 using ararat::tools::FileHit;
 using ararat::tools::FileRay;
 
-/// Prints "PROGRAM: message" and exits with status 1 (the yardsticks' only error path).
+/// Prints "yardstick: message" and exits with status 1 (the yardsticks' only error path).
 [[noreturn]] inline void fail(const std::string& m) {
     std::fprintf(stderr, "yardstick: %s\n", m.c_str());
     std::exit(1);
+}
+
+/// The yardsticks' command line: `for (Args a(argc, argv); a.next();)`, then a.is("--x") and
+/// a.value() / a.count(lo) for its value; bad or missing values fail with a one-line message.
+class Args {
+public:
+    Args(int argc, char** argv) : argc_(argc), argv_(argv) {}
+    bool next() { return ++i_ < argc_ && (arg_ = argv_[i_], true); }
+    const std::string& arg() const { return arg_; }
+    bool is(const char* name) const { return arg_ == name; }
+    std::string value() {
+        if (i_ + 1 >= argc_) fail("missing value after " + arg_);
+        return argv_[++i_];
+    }
+    /// An integer value, at least lo.
+    int count(int lo) {
+        const std::string v = value();
+        try {
+            std::size_t used = 0;
+            const int n = std::stoi(v, &used);
+            if (used == v.size()) return n < lo ? lo : n;
+        } catch (const std::exception&) {
+        }
+        fail(arg_ + ": expected an integer, got '" + v + "'");
+    }
+
+private:
+    int argc_;
+    char** argv_;
+    int i_ = 0;
+    std::string arg_;
+};
+
+/// rtcNewDevice configuration: `threads`, plus ARARAT_EMBREE_ISA (e.g. avx2) as isa= and
+/// ARARAT_EMBREE_CONFIG (any further Embree settings, e.g. verbose=2) from the environment.
+inline std::string device_config(int threads) {
+    std::string cfg = "threads=" + std::to_string(threads);
+    if (const char* isa = std::getenv("ARARAT_EMBREE_ISA")) cfg += std::string(",isa=") + isa;
+    if (const char* x = std::getenv("ARARAT_EMBREE_CONFIG")) cfg += std::string(",") + x;
+    return cfg;
 }
 
 struct Mesh {

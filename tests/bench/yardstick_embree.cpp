@@ -52,21 +52,16 @@ int main(int argc, char** argv) {
     std::string obj, load_rays, dump_hits, raysets = "nadir,incoherent,shadow", threads_s = "1,2";
     int reps = 5;
     RTCBuildQuality quality = RTC_BUILD_QUALITY_HIGH;
-    for (int i = 1; i < argc; ++i) {
-        const std::string a = argv[i];
-        auto next = [&]() -> std::string {
-            if (i + 1 >= argc) fail("missing value after " + a);
-            return argv[++i];
-        };
-        if (a == "--load-rays") load_rays = next();
-        else if (a == "--dump-hits") dump_hits = next();
-        else if (a == "--raysets") raysets = next();
-        else if (a == "--threads") threads_s = next();
-        else if (a == "--reps") reps = std::max(1, std::stoi(next()));
-        else if (a == "--obj") obj = next();
-        else if (a == "--quality") quality = parse_quality(next());
-        else if (!a.empty() && a[0] != '-') obj = a;
-        else fail("unknown option " + a);
+    for (Args a(argc, argv); a.next();) {
+        if (a.is("--load-rays")) load_rays = a.value();
+        else if (a.is("--dump-hits")) dump_hits = a.value();
+        else if (a.is("--raysets")) raysets = a.value();
+        else if (a.is("--threads")) threads_s = a.value();
+        else if (a.is("--reps")) reps = a.count(1);
+        else if (a.is("--obj")) obj = a.value();
+        else if (a.is("--quality")) quality = parse_quality(a.value());
+        else if (!a.arg().empty() && a.arg()[0] != '-') obj = a.arg();
+        else fail("unknown option " + a.arg());
     }
     if (obj.empty() || load_rays.empty()) fail("usage: yardstick_embree SCENE.obj --load-rays DIR [...]");
     const Mesh mesh = read_obj(obj);
@@ -82,10 +77,7 @@ int main(int argc, char** argv) {
         if (scene) rtcReleaseScene(scene);
         scene = nullptr;
         if (dev) rtcReleaseDevice(dev);
-        std::string cfg = "threads=" + std::to_string(t);
-        if (const char* isa = std::getenv("ARARAT_EMBREE_ISA")) cfg += std::string(",isa=") + isa;
-        if (const char* x = std::getenv("ARARAT_EMBREE_CONFIG")) cfg += std::string(",") + x;
-        dev = rtcNewDevice(cfg.c_str());
+        dev = rtcNewDevice(device_config(t).c_str());
         if (!dev) fail("rtcNewDevice failed");
         rtcSetDeviceMemoryMonitorFunction(dev, monitor, nullptr);
         tbb::task_arena arena(t);

@@ -16,7 +16,6 @@
 #include <algorithm>
 #include <cstdio>
 #include <ctime>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -48,20 +47,15 @@ int main(int argc, char** argv) {
     int rounds = 9;
     std::size_t chunk = 32768;
     RTCBuildQuality quality = RTC_BUILD_QUALITY_HIGH;
-    for (int i = 1; i < argc; ++i) {
-        const std::string a = argv[i];
-        auto next = [&]() -> std::string {
-            if (i + 1 >= argc) fail("missing value after " + a);
-            return argv[++i];
-        };
-        if (a == "--load-rays") load_rays = next();
-        else if (a == "--raysets") raysets = next();
-        else if (a == "--rounds") rounds = std::max(1, std::stoi(next()));
-        else if (a == "--chunk") chunk = std::size_t(std::max(1, std::stoi(next())));
-        else if (a == "--quality") quality = parse_quality(next());
-        else if (a == "--obj") obj = next();
-        else if (!a.empty() && a[0] != '-' && obj.empty()) obj = a;
-        else fail("unknown option " + a);
+    for (Args a(argc, argv); a.next();) {
+        if (a.is("--load-rays")) load_rays = a.value();
+        else if (a.is("--raysets")) raysets = a.value();
+        else if (a.is("--rounds")) rounds = a.count(1);
+        else if (a.is("--chunk")) chunk = std::size_t(a.count(1));
+        else if (a.is("--quality")) quality = parse_quality(a.value());
+        else if (a.is("--obj")) obj = a.value();
+        else if (!a.arg().empty() && a.arg()[0] != '-' && obj.empty()) obj = a.arg();
+        else fail("unknown option " + a.arg());
     }
     if (obj.empty() || load_rays.empty())
         fail("usage: yardstick_paired SCENE.obj --load-rays DIR [--raysets a,b] [--rounds N] [--chunk N]");
@@ -78,16 +72,11 @@ int main(int argc, char** argv) {
     }
     // Embree: the same file as yardstick_embree reads it.
     const Mesh mesh = read_obj(obj);
-    std::string cfg = "threads=1";
-    if (const char* isa = std::getenv("ARARAT_EMBREE_ISA")) cfg += std::string(",isa=") + isa;  // e.g. avx2
-    RTCDevice dev = rtcNewDevice(cfg.c_str());
+    RTCDevice dev = rtcNewDevice(device_config(1).c_str());
     if (!dev) fail("rtcNewDevice failed");
     RTCScene scene = build_scene(dev, mesh, quality);
 
-    std::stringstream ss(raysets);
-    std::string name;
-    while (std::getline(ss, name, ',')) {
-        if (name.empty()) continue;
+    for (const std::string& name : ararat::tools::split_list(raysets)) {
         std::uint32_t query = 0;
         std::vector<FileRay> frays;
         if (!ararat::tools::read_ray_file(load_rays + "/rays_" + name + ".bin", query, frays)) continue;
