@@ -165,9 +165,9 @@ private:
     /// leaf_base = the root node and stride 0 (in cache). (GCC compiles the select as a branch,
     /// which follows the traversal's own is_leaf test; a forced arithmetic select measured the
     /// same.) Done for every child entered, the nearest too, which the next iteration tests at
-    /// once: its lines are then requested together, the child-reference line included, instead of that line after the
-    /// slab test (1.03-1.12x at 10^5-10^6 triangles, paired yardstick). Prefetching the leaf
-    /// packets too gave 1.2-1.5x at 10^6 triangles, 1.03-1.08x at 10^4-10^5.
+    /// once: its lines are then requested together, the child-reference line included, instead
+    /// of that line after the slab test (1.03-1.12x at 10^5-10^6 triangles, paired yardstick).
+    /// Prefetching the leaf packets too gave 1.2-1.5x at 10^6 triangles, 1.03-1.08x at 10^4-10^5.
     [[gnu::always_inline]] static void prefetch_child(NodeRef r, const BvhNode* nodes, const char* leaf_base,
                                                       std::size_t leaf_stride) {
         // Integer addresses, no pointer arithmetic: the unselected one, and the lines past the
@@ -275,7 +275,8 @@ inline int Bvh::collapse(const std::vector<detail::BinaryNode>& bin, std::uint32
 /// Ordered traversal (Kay & Kajiya 1986 as in Embree's node_intersector1.h): test all children
 /// of a node at once; go to the nearest entered child, push the others farthest-first with
 /// their entry distances; on pop, skip entries that start beyond the closest hit so far.
-/// Leaves appear among the children, so primitive boxes are ordered the same way.
+/// Leaves appear among the children, so primitive boxes are ordered the same way. Any-hit
+/// queries order nothing (nearest-first measured slower for shadow rays): any hit ends them.
 template <bool Closest, class Leaf>
 bool Bvh::traverse(Ray& ray, Leaf& leaf, const LeafMemory& leaf_memory) const {
     if (nodes_.empty()) return false;
@@ -307,9 +308,8 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf, const LeafMemory& leaf_memory) const {
     // Conservative culling distance: the closest hit's t padded by 16 ulps, so that a box
     // whose computed entry rounds just past a primitive's computed t is still opened.
     constexpr Real kPad = Real(1) + Real(32) * kMachineEps<Real>;
-    Real t_cull = ray.t_max * kPad;
-    std::int32_t t_cull_bits = std::bit_cast<std::int32_t>(t_cull);
-    Simd<std::int32_t> t_cull_v = node_distance_bits(t_cull);
+    std::int32_t t_cull_bits = std::bit_cast<std::int32_t>(ray.t_max * kPad);
+    Simd<std::int32_t> t_cull_v = Simd<std::int32_t>{} + t_cull_bits;
     const BvhNode* const nodes = nodes_.data();
     // Without leaf memory a leaf "prefetches" the root, which is in cache.
     const char* const leaf_base = leaf_memory.base ? static_cast<const char*>(leaf_memory.base)
@@ -353,6 +353,7 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf, const LeafMemory& leaf_memory) const {
                     ref = near;
                     continue;
                 }
+                const unsigned entered = mask | (1u << first) | (1u << second);
                 if constexpr (Closest) {
                     // Three or more: sort in registers. Keys are the entry distances' bits with
                     // the slot in the low 3 bits (unique; a truncated distance only opens a box
@@ -362,7 +363,6 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf, const LeafMemory& leaf_memory) const {
                     // bottom, the nearest, the next node, just above the new top.
                     static_assert(kBvhWidth == 8, "the network and the 3 slot bits are for 8 children");
                     using I = Simd<std::int32_t>;
-                    const unsigned entered = mask | (1u << first) | (1u << second);
                     const I lane = {0, 1, 2, 3, 4, 5, 6, 7};
                     const I lane_bit = {1, 2, 4, 8, 16, 32, 64, 128};
                     const I in = (lane_bit & std::int32_t(entered)) != 0;
@@ -388,30 +388,17 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf, const LeafMemory& leaf_memory) const {
                     static_assert(std::endian::native == std::endian::little, "entry layout");
                     std::memcpy(stack + sp, &e_lo, sizeof e_lo);
                     std::memcpy(stack + sp + 4, &e_hi, sizeof e_hi);
-                    do {
-                        const int i = std::countr_zero(mask);
-                        mask &= mask - 1;
-                        prefetch_node(n.child[i]);
-                    } while (mask != 0);
-                    prefetch_node(n.child[first]);
-                    prefetch_node(n.child[second]);
+                    for (unsigned m = entered; m != 0; m &= m - 1) prefetch_node(n.child[std::countr_zero(m)]);
                     sp += std::popcount(entered) - 1;
                     ref = NodeRef(stack[sp]);
                     continue;
                 } else {
-                    // Any hit: push them all unordered and go to the last.
-                    auto push = [&](int i) __attribute__((always_inline)) {
-                        const NodeRef c = n.child[i];
-                        prefetch_node(c);
-                        stack[sp++] = entry(c, t_entry[i]);
-                    };
-                    push(first);
-                    push(second);
-                    do {
-                        const int i = std::countr_zero(mask);
-                        mask &= mask - 1;
-                        push(i);
-                    } while (mask != 0);
+                    // Any hit: push them all in slot order and go to the last.
+                    for (unsigned m = entered; m != 0; m &= m - 1) {
+                        const int i = std::countr_zero(m);
+                        prefetch_node(n.child[i]);
+                        stack[sp++] = entry(n.child[i], t_entry[i]);
+                    }
                 }
                 ref = NodeRef(stack[--sp]);
                 continue;
@@ -425,9 +412,8 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf, const LeafMemory& leaf_memory) const {
             if (count != 0 && leaf(leaf_first(ref), count, ray)) {
                 if constexpr (!Closest) return true;
                 hit = true;
-                t_cull = ray.t_max * kPad;
-                t_cull_bits = std::bit_cast<std::int32_t>(t_cull);
-                t_cull_v = node_distance_bits(t_cull);
+                t_cull_bits = std::bit_cast<std::int32_t>(ray.t_max * kPad);
+                t_cull_v = Simd<std::int32_t>{} + t_cull_bits;
             }
         }
         // Pop the next candidate that may still hold a closer hit.

@@ -111,11 +111,8 @@ struct NodeRay {
     }
 };
 
-/// t as NodeRay's integer order sees it (t >= +0).
-inline Simd<std::int32_t> node_distance_bits(Real t) { return Simd<std::int32_t>{} + std::bit_cast<std::int32_t>(t); }
-
-/// Slab test of the ray segment [max(r.t_min, 0), t_max] (t_max as node_distance_bits, in every
-/// lane) against every child box of n. Returns the mask of children entered and, in t_entry,
+/// Slab test of the ray segment [max(r.t_min, 0), t_max] (t_max's bit pattern, t_max >= +0, in
+/// every lane) against every child box of n. Returns the mask of children entered and, in t_entry,
 /// the bit pattern of each child's entry distance (max of t_min and the near-plane distances;
 /// a float >= +0, so its bits order as the floats do).
 /// See NodeRay for why the integer reductions are exact and NaN-safe.
