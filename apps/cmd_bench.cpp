@@ -136,9 +136,7 @@ int run_bench(const BenchOptions& o, const GlobalOptions& g) {
         synthetic::write_wavefront(d, os);
     }
     auto emit = [](const nlohmann::json& j) { std::cout << j.dump() << std::endl; };
-    const std::vector<std::string> thread_list = split_list(o.threads);
-    std::vector<int> threads;
-    for (const auto& t : thread_list) threads.push_back(std::max(1, std::stoi(t)));
+    const std::vector<int> threads = tools::int_list(o.threads, "--threads");
     const int reps = std::max(1, o.reps);
 
     // 2. Build: median over reps (at most 3 for large scenes), per thread count.

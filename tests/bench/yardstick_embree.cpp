@@ -67,7 +67,11 @@ int main(int argc, char** argv) {
     const Mesh mesh = read_obj(obj);
     const std::size_t n_tri = mesh.idx.size() / 3;
     std::vector<int> threads;
-    for (const auto& t : split_list(threads_s)) threads.push_back(std::max(1, std::stoi(t)));
+    try {
+        threads = ararat::tools::int_list(threads_s, "--threads");
+    } catch (const std::invalid_argument& e) {
+        fail(e.what());
+    }
 
     // Build time per thread count (device limited to that many threads), median over reps.
     RTCScene scene = nullptr;

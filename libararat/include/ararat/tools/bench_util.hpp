@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cstddef>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,25 @@ inline std::vector<std::string> split_list(const std::string& s) {
     std::string item;
     while (std::getline(ss, item, ','))
         if (!item.empty()) out.push_back(item);
+    return out;
+}
+
+/// "1,2" -> {1, 2}: a comma list of integers, each raised to at least lo. Throws
+/// std::invalid_argument naming `what` and the item for anything that is not an integer.
+inline std::vector<int> int_list(const std::string& s, const std::string& what, int lo = 1) {
+    std::vector<int> out;
+    for (const std::string& item : split_list(s)) {
+        std::size_t used = 0;
+        int n = 0;
+        try {
+            n = std::stoi(item, &used);
+        } catch (const std::exception&) {
+            used = 0;
+        }
+        if (used != item.size() || used == 0)
+            throw std::invalid_argument(what + ": expected a comma list of integers, got '" + item + "'");
+        out.push_back(std::max(lo, n));
+    }
     return out;
 }
 
