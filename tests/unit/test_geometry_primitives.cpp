@@ -5,6 +5,7 @@
 #include <cstring>
 #include <limits>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "ararat/geometry/cylinder.hpp"
@@ -255,6 +256,41 @@ TEST_CASE("triangle: hand-computed hits, winding normal, barycentric uv, edges",
     CHECK(t.area() == Approx(0.5));
     check_param_hits(Triangle{{1, 2, 3}, {2.5f, 2.2f, 3.1f}, {1.2f, 3.4f, 2.5f}, 2}, 1.5, true, 400, 8,
                      0.01, 0.49);
+}
+
+TEST_CASE("triangle: the ray shear picks max_dimension's axis and keeps the winding", "[geometry]") {
+    // The branch-free RayShear against the definition (Woop et al. 2013 §3): kz the largest
+    // |dir| component (max_dimension, ties included), (kx, ky) = (kz + 1, kz + 2) mod 3,
+    // swapped when dir[kz] < 0; then sx = dir[kx] / dir[kz], sy = dir[ky] / dir[kz], sz = 1 / dir[kz].
+    const float values[] = {0.f, -0.f, 1.f, -1.f, 0.5f, -0.5f, 2.f, -2.f};
+    int checked = 0;
+    for (float x : values)
+        for (float y : values)
+            for (float z : values) {
+                const Ray r{Vec3r(0), Vec3r(x, y, z)};
+                const Triangle::RayShear rs(r);
+                const Vec3r ad = abs(r.dir);
+                const int kz = max_dimension(ad);
+                if (!(ad[kz] > 0)) {
+                    CHECK_FALSE(rs.valid);
+                    continue;
+                }
+                int kx = (kz + 1) % 3, ky = (kx + 1) % 3;
+                if (r.dir[kz] < 0) std::swap(kx, ky);
+                INFO("dir " << x << " " << y << " " << z);
+                REQUIRE(rs.valid);
+                CHECK(rs.kz == kz);
+                CHECK(rs.kx == kx);
+                CHECK(rs.ky == ky);
+                CHECK(rs.sx == r.dir[kx] / r.dir[kz]);
+                CHECK(rs.sy == r.dir[ky] / r.dir[kz]);
+                CHECK(rs.sz == 1.f / r.dir[kz]);
+                ++checked;
+            }
+    CHECK(checked == 8 * 8 * 8 - 8);  // every direction but the eight signed zeros
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    CHECK_FALSE(Triangle::RayShear(Ray{Vec3r(0), Vec3r(nan, 0, 0)}).valid);
+    CHECK_FALSE(Triangle::RayShear(Ray{Vec3r(0), Vec3r(0, 0, nan)}).valid);
 }
 
 TEST_CASE("triangle: per-vertex shading normals are interpolated", "[geometry]") {

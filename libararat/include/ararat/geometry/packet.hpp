@@ -94,9 +94,10 @@ struct TrianglePacketRay {
     detail::PacketV ox, oy, oz, sx, sy, sz, t_min;
 
     explicit TrianglePacketRay(const Ray& r) : rs(r) {
-        ox = detail::PacketV{} + r.org[rs.kx];
-        oy = detail::PacketV{} + r.org[rs.ky];
-        oz = detail::PacketV{} + r.org[rs.kz];
+        const Real o[3] = {r.org.x, r.org.y, r.org.z};  // indexed loads, not operator[]'s branches
+        ox = detail::PacketV{} + o[rs.kx];
+        oy = detail::PacketV{} + o[rs.ky];
+        oz = detail::PacketV{} + o[rs.kz];
         sx = detail::PacketV{} + rs.sx;
         sy = detail::PacketV{} + rs.sy;
         sz = detail::PacketV{} + rs.sz;

@@ -64,18 +64,28 @@ struct Triangle {
         Real sx = 0, sy = 0, sz = 0;
         bool valid = false;
         explicit RayShear(const Ray& r) {
-            // Permute so that the largest direction component is z; swap x and y when
-            // dir.z < 0 to keep the winding.
-            const Vec3r ad = abs(r.dir);
-            kz = max_dimension(ad);
-            if (!(ad[kz] > 0)) return;  // zero or NaN direction
-            kx = kz + 1 == 3 ? 0 : kz + 1;
-            ky = kx + 1 == 3 ? 0 : kx + 1;
-            if (r.dir[kz] < 0) std::swap(kx, ky);
+            // Permute so that the largest direction component is z (max_dimension's choice,
+            // ties included); swap x and y when dir.z < 0 to keep the winding. Written without
+            // branches: for incoherent rays each of these choices is a coin toss, and GCC
+            // makes the nested ?: of max_dimension and Vec3's operator[] branches (about two
+            // mispredictions per ray in valgrind's model).
+            const Real d[3] = {r.dir.x, r.dir.y, r.dir.z};
+            const Real ax = std::abs(d[0]), ay = std::abs(d[1]), az = std::abs(d[2]);
+            const int x_gt_y = ax > ay, x_gt_z = ax > az, y_gt_z = ay > az;
+            kz = 2 - 2 * (x_gt_y & x_gt_z) - ((x_gt_y ^ 1) & y_gt_z);
+            const Real dz = d[kz];
+            if (!(std::abs(dz) > 0)) return;  // zero or NaN direction
+            // (kz + 1, kz + 2) mod 3, swapped when dz < 0: one 2-bit field of a constant each.
+            const int neg = std::signbit(dz);
+            constexpr unsigned kNext = 0b00'10'01;  // 2 bits per k: (k + 1) mod 3
+            const int nx = int((kNext >> (2 * kz)) & 3u), ny = int((kNext >> (2 * nx)) & 3u);
+            const int swap = (nx ^ ny) & -neg;  // (GCC makes `neg ? ny : nx` a branch)
+            kx = nx ^ swap;
+            ky = ny ^ swap;
             // Shear constants: the ray becomes the +z axis through the origin.
-            sx = r.dir[kx] / r.dir[kz];
-            sy = r.dir[ky] / r.dir[kz];
-            sz = Real(1) / r.dir[kz];
+            sx = d[kx] / dz;
+            sy = d[ky] / dz;
+            sz = Real(1) / dz;
             valid = true;
         }
     };
