@@ -5,6 +5,8 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
 
+#include <algorithm>
+#include <stdexcept>
 #include <cmath>
 #include <cstring>
 #include <span>
@@ -150,6 +152,53 @@ TEST_CASE("bvh: leaves of several primitives, few bins", "[accel]") {
     const Compare c = compare(p, bvh, hard_rays(boxes, bounds_of(boxes), 20000, 12));
     CHECK(c.mismatches == 0);
     CHECK(c.any_mismatches == 0);
+}
+
+TEST_CASE("bvh: kinds keep leaves homogeneous and single kinds alone", "[accel]") {
+    // Spheres and discs with kinds 0, 1 and a single kind spread over them (so that most
+    // SAH leaves would mix them); every leaf must hold one kind, single kinds one box each,
+    // every box exactly once, and hits must still equal brute force.
+    const Prims p = random_prims(900, 2100, 21, 5.0);
+    const auto boxes = p.boxes();
+    std::vector<std::uint8_t> kinds(boxes.size());
+    for (std::size_t i = 0; i < kinds.size(); ++i)
+        kinds[i] = i % 7 == 3 ? accel::detail::kSingleKind : std::uint8_t((i * 2654435761u >> 7) & 1u);
+    accel::BvhBuildOptions o;
+    o.max_leaf_size = 4;
+    o.leaf_block = 4;
+    const accel::Bvh bvh = accel::Bvh::build(boxes, o, accel::SerialExecutor{}, kinds);
+    std::vector<int> seen(boxes.size(), 0);
+    std::size_t leaves = 0, multi = 0, mixed = 0, lonely = 0;
+    for (const auto& n : bvh.nodes())
+        for (auto ref : n.child) {
+            if (!accel::is_leaf(ref) || accel::leaf_count(ref) == 0) continue;
+            ++leaves;
+            const auto first = accel::leaf_first(ref), count = accel::leaf_count(ref);
+            multi += count > 1;
+            const std::uint8_t k = kinds[bvh.primitive_indices()[first]];
+            for (std::uint32_t j = 0; j < count; ++j) {
+                const std::uint32_t item = bvh.primitive_indices()[first + j];
+                ++seen[item];
+                mixed += kinds[item] != k;
+            }
+            lonely += (k & accel::detail::kSingleKind) != 0 && count != 1;
+        }
+    CHECK(leaves > 0);
+    CHECK(multi > 100);  // packets still form
+    CHECK(mixed == 0);
+    CHECK(lonely == 0);
+    CHECK(std::count(seen.begin(), seen.end(), 1) == std::ptrdiff_t(boxes.size()));
+    CHECK(bvh.depth() <= accel::Bvh::kMaxDepth);
+    const Compare c = compare(p, bvh, hard_rays(boxes, bounds_of(boxes), 20000, 13));
+    CHECK(c.mismatches == 0);
+    CHECK(c.any_mismatches == 0);
+    // Same tree for the parallel executor (determinism), and a wrong-sized kinds span throws.
+    const accel::Bvh par = accel::Bvh::build(boxes, o, TbbExecutor{}, kinds);
+    CHECK(par.node_count() == bvh.node_count());
+    CHECK(std::equal(par.primitive_indices().begin(), par.primitive_indices().end(),
+                     bvh.primitive_indices().begin(), bvh.primitive_indices().end()));
+    const std::vector<std::uint8_t> short_kinds(boxes.size() - 1, 0);
+    CHECK_THROWS_AS(accel::Bvh::build(boxes, o, accel::SerialExecutor{}, short_kinds), std::invalid_argument);
 }
 
 namespace {

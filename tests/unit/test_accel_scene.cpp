@@ -184,6 +184,15 @@ TEST_CASE("scene: instanced closest hit equals brute force over every rendered p
     CHECK(g.prototype_count() == 5);
     CHECK(g.planes().size() == 1);
     CHECK(g.prototypes()[g.root()].height == 3);
+    // Prototypes that mix triangles or discs with other primitives or clones keep packets
+    // (leaves of one kind), so this test checks that path against brute force too.
+    std::size_t mixed = 0, mixed_packets = 0;
+    for (const auto& p : g.prototypes()) {
+        mixed += p.packing == Prototype::Packing::mixed;
+        if (p.packing == Prototype::Packing::mixed) mixed_packets += p.triangle_blocks.size() + p.disc_blocks.size();
+    }
+    CHECK(mixed >= 1);
+    CHECK(mixed_packets >= 1);
     std::vector<Rendered> all;
     std::vector<std::uint32_t> chain;
     enumerate(g, g.root(), chain, all);

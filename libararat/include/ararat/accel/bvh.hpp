@@ -15,6 +15,7 @@
 #include <cstring>
 #include <limits>
 #include <span>
+#include <stdexcept>
 #include <utility>
 #include <vector>
 
@@ -49,8 +50,9 @@ struct LeafMemory {
 class Bvh {
 public:
     /// Deepest wide-node path the builder can produce (binary depth <= 48 SAH levels + 27
-    /// median levels), which sizes the fixed traversal stack.
-    static constexpr int kMaxDepth = 80;
+    /// median levels + at most 6 levels separating kinds in ranges of <= 15), which sizes the
+    /// fixed traversal stack.
+    static constexpr int kMaxDepth = 88;
     static constexpr int kStackSize = (kBvhWidth - 1) * kMaxDepth + 1;
 
     Bvh() = default;
@@ -58,10 +60,14 @@ public:
     /// Builds the hierarchy over boxes[i], i < 2^27. Boxes that are empty or not finite are
     /// left out (their primitives are never reported). Deterministic: the same boxes and
     /// options give the same tree for any executor. Throws std::bad_alloc only.
+    /// kinds (empty, or one per box): every leaf holds boxes of one kind, and a box whose kind
+    /// has detail::kSingleKind set is a leaf of its own (for callers that store each leaf of
+    /// some kinds as one packet; SceneGeometry's prototypes of mixed primitive types).
+    /// Throws std::invalid_argument if kinds is neither empty nor of boxes' size.
     template <class Exec = SerialExecutor>
         requires Executor<Exec>
     static Bvh build(std::span<const Bbox3<Real>> boxes, const BvhBuildOptions& options = {},
-                     const Exec& exec = {});
+                     const Exec& exec = {}, std::span<const std::uint8_t> kinds = {});
 
     /// Closest hit. Calls leaf(prim_index, ray) for primitives whose boxes the ray segment
     /// [ray.t_min, ray.t_max] enters, nearest entry first, until no unvisited box starts
@@ -139,6 +145,17 @@ public:
         prim_index_ = {};
     }
 
+    /// As renumber_leaves, but f(first, count) returns the whole new leaf reference
+    /// (make_leaf(payload, code) with 1 <= code <= 15: what the code means, e.g. which kind of
+    /// packet, is the caller's; the *_leaves queries pass it as `count`).
+    template <class F>
+    void relabel_leaves(F&& f) {
+        for (BvhNode& n : nodes_)
+            for (NodeRef& c : n.child)
+                if (is_leaf(c) && leaf_count(c) != 0) c = f(leaf_first(c), leaf_count(c));
+        prim_index_ = {};
+    }
+
     /// Renames every primitive index p in the leaves to new_index[p] (e.g. after the caller
     /// reordered its primitives into leaf order for locality). new_index covers the input span.
     void remap_primitives(std::span<const std::uint32_t> new_index) {
@@ -202,7 +219,10 @@ private:
 
 template <class Exec>
     requires Executor<Exec>
-Bvh Bvh::build(std::span<const Bbox3<Real>> boxes, const BvhBuildOptions& options, const Exec& exec) {
+Bvh Bvh::build(std::span<const Bbox3<Real>> boxes, const BvhBuildOptions& options, const Exec& exec,
+               std::span<const std::uint8_t> kinds) {
+    if (!kinds.empty() && kinds.size() != boxes.size())
+        throw std::invalid_argument("Bvh::build: kinds must be empty or one per box");
     Bvh out;
     // Step 1: references to the valid boxes, with the scene box and the centre box.
     std::vector<detail::BuildRef> refs;
@@ -211,7 +231,7 @@ Bvh Bvh::build(std::span<const Bbox3<Real>> boxes, const BvhBuildOptions& option
     for (std::size_t i = 0; i < boxes.size() && i <= kMaxLeafFirst; ++i) {
         const Bbox3<Real>& b = boxes[i];
         if (b.empty() || !is_finite(b.lo) || !is_finite(b.hi)) continue;
-        refs.push_back({b.lo, std::uint32_t(i), b.hi, 0});
+        refs.push_back({b.lo, std::uint32_t(i), b.hi, kinds.empty() ? 0u : std::uint32_t(kinds[i])});
         box.extend(b);
         cbox.extend(b.lo + b.hi);
     }

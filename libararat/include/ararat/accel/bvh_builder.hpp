@@ -43,12 +43,16 @@ struct BvhBuildOptions {
 
 namespace detail {
 
-/// A primitive reference during the build: its box and its index in the input span.
+/// Kinds of boxes (Bvh::build's optional kinds): a leaf holds boxes of one kind only, and
+/// boxes of a kind with this bit set get a leaf each.
+inline constexpr std::uint8_t kSingleKind = 0x80;
+
+/// A primitive reference during the build: its box, its index in the input span, its kind.
 struct BuildRef {
     Vec3<Real> lo;
     std::uint32_t index;
     Vec3<Real> hi;
-    std::uint32_t pad_;
+    std::uint32_t kind;
     Vec3<Real> centre2() const { return lo + hi; }  ///< twice the centre (saves a multiply)
 };
 
@@ -82,17 +86,23 @@ public:
         // spent or all centres coincide); or make a leaf when that is cheaper.
         Split s;
         if (n > 1) s = depth < opt_.max_depth ? find_sah_split(begin, end, box, cbox) : Split{};
+        std::uint32_t mid = 0;  // a split by kind, if a leaf is wanted but not allowed
         if (n <= opt_.max_leaf_size &&
             (n == 1 || !s.valid || s.cost >= opt_.intersection_cost * blocks(n))) {
-            nd.leaf = true;
-            nd.a = begin;
-            nd.b = n;
-            return;
+            if (n == 1 || (mid = kind_split(begin, end)) == begin) {
+                nd.leaf = true;
+                nd.a = begin;
+                nd.b = n;
+                return;
+            }
+            if (mid == end) mid = 0;  // one single kind: split in space below
         }
         // Step 2: partition the references; compute child boxes.
-        std::uint32_t mid;
         Bbox3<Real> lbox, rbox, lcbox, rcbox;
-        if (s.valid) {
+        if (mid != 0) {
+            bounds_of(begin, mid, lbox, lcbox);
+            bounds_of(mid, end, rbox, rcbox);
+        } else if (s.valid) {
             const auto it = std::partition(refs_.begin() + begin, refs_.begin() + end,
                                            [&](const BuildRef& r) { return bin_of(r, s) < s.bin; });
             mid = std::uint32_t(it - refs_.begin());
@@ -118,6 +128,20 @@ public:
 
 private:
     static constexpr std::uint32_t kMaxBins = 64;
+
+    /// For a range that may become a leaf (n <= max_leaf_size): begin if it may (one kind, not
+    /// a single kind unless n == 1); end if it holds several boxes of one single kind (to be
+    /// split in space); otherwise the references are partitioned, the first's kind first, and
+    /// the partition point is returned. (Ranges are short: <= 15 references.)
+    std::uint32_t kind_split(std::uint32_t begin, std::uint32_t end) {
+        const std::uint32_t k = refs_[begin].kind;
+        bool mixed = false;
+        for (std::uint32_t i = begin + 1; i < end; ++i) mixed |= refs_[i].kind != k;
+        if (!mixed) return (k & kSingleKind) != 0 && end - begin > 1 ? end : begin;
+        const auto it = std::partition(refs_.begin() + begin, refs_.begin() + end,
+                                       [&](const BuildRef& r) { return r.kind == k; });
+        return std::uint32_t(it - refs_.begin());
+    }
 
     /// Packet tests needed for n primitives.
     float blocks(std::uint32_t n) const { return float((n + opt_.leaf_block - 1) / opt_.leaf_block); }

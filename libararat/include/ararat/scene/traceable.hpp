@@ -61,8 +61,12 @@ struct Prototype {
     std::size_t rendered_primitives = 0;  ///< primitives including those of all instances
     std::size_t rendered_instances = 0;   ///< instances at all levels below, expanded
     /// Homogeneous prototypes (only triangles or only discs, no instances) keep each leaf's
-    /// primitives as one packet (geometry/packet.hpp); the leaves then name packets.
-    enum class Packing : std::uint8_t { none, triangles, discs };
+    /// primitives as one packet (geometry/packet.hpp); the leaves then name packets. Mixed
+    /// ones (triangles or discs with other primitives or instances) keep leaves of one kind:
+    /// triangle packets (leaf code 1..4 = lanes), disc packets (code 4 + lanes) and single
+    /// items (code kSingleItemCode, payload = item), so that a stem or a clone among the
+    /// leaves does not cost the leaves their packets.
+    enum class Packing : std::uint8_t { none, triangles, discs, mixed };
     Packing packing = Packing::none;
     HugeVector<TriangleBlock> triangle_blocks;  ///< large ones on huge pages (core/huge_pages.hpp)
     HugeVector<DiscBlock> disc_blocks;
@@ -239,22 +243,25 @@ private:
             for (int k = 0; k < D; ++k) hit.instance[k] = chain[k];
         };
         // Packed prototypes: one packet test per leaf (blocks: TriangleBlock or DiscBlock).
+        auto block_hit = [&](const auto& b, std::uint32_t count, const auto& packet_ray, Ray& r)
+                             __attribute__((always_inline)) -> bool {
+            PrimHit h;
+            const int l = intersect_block(b, int(count), r, packet_ray, h);
+            if (l < 0) return false;
+            record(b.item[l], h, r);
+            return true;
+        };
         auto packed = [&](const auto& blocks, const auto& packet_ray) {
             return pr.bvh.intersect_leaves(ray, [&](std::uint32_t block, std::uint32_t count, Ray& r)
                                                     __attribute__((always_inline)) -> bool {
-                const auto& b = blocks[block];
-                PrimHit h;
-                const int l = intersect_block(b, int(count), r, packet_ray, h);
-                if (l < 0) return false;
-                record(b.item[l], h, r);
-                return true;
+                return block_hit(blocks[block], count, packet_ray, r);
             }, leaf_memory(blocks));
         };
         if (pr.packing == Prototype::Packing::triangles) return packed(pr.triangle_blocks, TrianglePacketRay(ray));
         if (pr.packing == Prototype::Packing::discs) return packed(pr.disc_blocks, DiscPacketRay(ray));
         const auto np = std::uint32_t(pr.primitives.size());
         const Triangle::RayShear rs = shear_for(pr, ray);
-        return pr.bvh.intersect(ray, [&](std::uint32_t i, Ray& r) -> bool {
+        auto item_hit = [&](std::uint32_t i, Ray& r) -> bool {
             if (i < np) {
                 PrimHit h;
                 const PrimRef ref = pr.primitives.ref(i);
@@ -275,7 +282,18 @@ private:
             } else {
                 return false;  // assemble() rejects deeper nesting
             }
-        });
+        };
+        if (pr.packing == Prototype::Packing::mixed) {
+            const TrianglePacketRay tri_ray(ray);
+            const DiscPacketRay disc_ray(ray);
+            return pr.bvh.intersect_leaves(ray, [&](std::uint32_t first, std::uint32_t code, Ray& r)
+                                                    __attribute__((always_inline)) -> bool {
+                if (code <= kPacketCodes) return block_hit(pr.triangle_blocks[first], code, tri_ray, r);
+                if (code <= 2 * kPacketCodes) return block_hit(pr.disc_blocks[first], code - kPacketCodes, disc_ray, r);
+                return item_hit(first, r);
+            }, mixed_leaf_memory(pr));
+        }
+        return pr.bvh.intersect(ray, item_hit);
     }
 
     template <int D>
@@ -291,7 +309,7 @@ private:
         if (pr.packing == Prototype::Packing::discs) return packed(pr.disc_blocks, DiscPacketRay(ray));
         const auto np = std::uint32_t(pr.primitives.size());
         const Triangle::RayShear rs = shear_for(pr, ray);
-        return pr.bvh.occluded(ray, [&](std::uint32_t i, const Ray& r) -> bool {
+        auto item_blocks = [&](std::uint32_t i, const Ray& r) -> bool {
             if (i < np) {
                 const PrimRef ref = pr.primitives.ref(i);
                 return ref.type() == PrimType::triangle
@@ -304,7 +322,19 @@ private:
             } else {
                 return false;
             }
-        });
+        };
+        if (pr.packing == Prototype::Packing::mixed) {
+            const TrianglePacketRay tri_ray(ray);
+            const DiscPacketRay disc_ray(ray);
+            return pr.bvh.occluded_leaves(ray, [&](std::uint32_t first, std::uint32_t code, const Ray& r)
+                                                   __attribute__((always_inline)) -> bool {
+                if (code <= kPacketCodes) return occluded_block(pr.triangle_blocks[first], int(code), r, tri_ray);
+                if (code <= 2 * kPacketCodes)
+                    return occluded_block(pr.disc_blocks[first], int(code - kPacketCodes), r, disc_ray);
+                return item_blocks(first, r);
+            }, mixed_leaf_memory(pr));
+        }
+        return pr.bvh.occluded(ray, item_blocks);
     }
 
     /// Where a packed prototype's leaf packets are, for the traversal to prefetch them.
@@ -312,21 +342,49 @@ private:
     static accel::LeafMemory leaf_memory(const Blocks& blocks) {
         return {blocks.data(), sizeof(blocks[0])};
     }
+    /// Mixed prototypes: the triangle packets if any (the prefetch of a disc or single-item
+    /// leaf then requests unrelated lines, harmless), else the disc packets.
+    static accel::LeafMemory mixed_leaf_memory(const Prototype& pr) {
+        return pr.triangle_blocks.empty() ? leaf_memory(pr.disc_blocks) : leaf_memory(pr.triangle_blocks);
+    }
+
+    /// Leaf codes of mixed prototypes (Prototype::Packing): 1..kPacketCodes triangle packets,
+    /// kPacketCodes + 1..2 kPacketCodes disc packets, kSingleItemCode one item.
+    static constexpr std::uint32_t kPacketCodes = std::uint32_t(kPacket);
+    static constexpr std::uint32_t kSingleItemCode = 2 * kPacketCodes + 1;
+    static_assert(kSingleItemCode <= accel::kMaxLeafSize, "leaf codes fit the count field");
+    /// Build kinds of mixed prototypes (accel::Bvh::build's kinds).
+    static constexpr std::uint8_t kTriangleKind = 0, kDiscKind = 1, kSingleKind = accel::detail::kSingleKind;
 
     /// The triangle test's per-ray constants, once per ray and prototype level (skipped, i.e.
-    /// invalid, when the prototype holds no triangles).
+    /// invalid, when the prototype holds no triangles outside packets).
     static Triangle::RayShear shear_for(const Prototype& pr, const Ray& ray) {
-        return pr.primitives.count(PrimType::triangle) != 0 ? Triangle::RayShear(ray)
-                                                            : Triangle::RayShear(Ray{Vec3r(0), Vec3r(0)});
+        // (mixed prototypes test every triangle in a packet, with TrianglePacketRay's own)
+        return pr.primitives.count(PrimType::triangle) != 0 && pr.packing != Prototype::Packing::mixed
+                   ? Triangle::RayShear(ray)
+                   : Triangle::RayShear(Ray{Vec3r(0), Vec3r(0)});
     }
 
     /// Which packing a prototype's primitives allow (see Prototype::packing).
     static Prototype::Packing packing_of(const Prototype& pr) {
         const std::size_t n = pr.primitives.size();
-        if (!pr.instances.empty() || n == 0) return Prototype::Packing::none;
-        if (pr.primitives.count(PrimType::triangle) == n) return Prototype::Packing::triangles;
-        if (pr.primitives.count(PrimType::disc) == n) return Prototype::Packing::discs;
-        return Prototype::Packing::none;
+        const std::size_t tris = pr.primitives.count(PrimType::triangle), discs = pr.primitives.count(PrimType::disc);
+        if (tris + discs == 0) return Prototype::Packing::none;
+        if (pr.instances.empty() && tris == n) return Prototype::Packing::triangles;
+        if (pr.instances.empty() && discs == n) return Prototype::Packing::discs;
+        return Prototype::Packing::mixed;
+    }
+
+    /// The build kinds of a mixed prototype's items (primitives, then instances).
+    static std::vector<std::uint8_t> build_kinds(const Prototype& pr) {
+        if (packing_of(pr) != Prototype::Packing::mixed) return {};
+        std::vector<std::uint8_t> k(pr.primitives.size() + pr.instances.size(), kSingleKind);
+        for (std::size_t i = 0; i < pr.primitives.size(); ++i) {
+            const PrimType t = pr.primitives.ref(std::uint32_t(i)).type();
+            if (t == PrimType::triangle) k[i] = kTriangleKind;
+            else if (t == PrimType::disc) k[i] = kDiscKind;
+        }
+        return k;
     }
 
     /// Stores every leaf of a homogeneous prototype as one packet and renumbers the leaves to
@@ -336,6 +394,7 @@ private:
     static void pack_leaves(Prototype& pr) {
         const Prototype::Packing packing = packing_of(pr);
         if (packing == Prototype::Packing::none) return;
+        if (packing == Prototype::Packing::mixed) return pack_mixed_leaves(pr);
         const auto items = pr.bvh.primitive_indices();
         const auto& set = pr.primitives;
         for (std::uint32_t i = 0; i < items.size(); ++i)
@@ -353,6 +412,45 @@ private:
             }
             pr.disc_blocks.push_back(DiscBlock::make(&set.discs()[first], first, int(count)));
             return std::uint32_t(pr.disc_blocks.size() - 1);
+        });
+    }
+
+    /// pack_leaves for a mixed prototype: each leaf (one kind, see build_kinds) becomes a
+    /// triangle packet, a disc packet or a single item; the packets' items (and TraceHit::prim)
+    /// are primitive-set indices, which reorder_to_leaf_order made consecutive within a leaf.
+    static void pack_mixed_leaves(Prototype& pr) {
+        const auto items = pr.bvh.primitive_indices();
+        const auto np = std::uint32_t(pr.primitives.size());
+        const auto& set = pr.primitives;
+        // Check the layout the packets rely on; otherwise keep the per-item path.
+        for (const auto& n : pr.bvh.nodes())
+            for (auto c : n.child) {
+                if (!accel::is_leaf(c) || accel::leaf_count(c) == 0) continue;
+                const std::uint32_t first = accel::leaf_first(c), count = accel::leaf_count(c);
+                const std::uint32_t i0 = items[first];
+                if (count > kPacketCodes) return;
+                for (std::uint32_t j = 0; j < count; ++j) {
+                    const std::uint32_t it = items[first + j];
+                    if (count > 1 && (it != i0 + j || it >= np || set.ref(it).type() != set.ref(i0).type() ||
+                                      set.ref(it).index() != set.ref(i0).index() + j ||
+                                      (set.ref(it).type() != PrimType::triangle && set.ref(it).type() != PrimType::disc)))
+                        return;
+                }
+            }
+        pr.packing = Prototype::Packing::mixed;
+        pr.bvh.relabel_leaves([&](std::uint32_t first, std::uint32_t count) -> accel::NodeRef {
+            const std::uint32_t item = items[first];
+            const PrimType t = item < np ? set.ref(item).type() : PrimType::triangle;
+            if (item < np && t == PrimType::triangle) {
+                pr.triangle_blocks.push_back(
+                    TriangleBlock::make(&set.triangles()[set.ref(item).index()], item, int(count)));
+                return accel::make_leaf(std::uint32_t(pr.triangle_blocks.size() - 1), count);
+            }
+            if (item < np && t == PrimType::disc) {
+                pr.disc_blocks.push_back(DiscBlock::make(&set.discs()[set.ref(item).index()], item, int(count)));
+                return accel::make_leaf(std::uint32_t(pr.disc_blocks.size() - 1), kPacketCodes + count);
+            }
+            return accel::make_leaf(item, kSingleItemCode);
         });
     }
 
@@ -456,7 +554,9 @@ SceneGeometry SceneGeometry::assemble(std::vector<PrototypeParts> parts, std::ve
     exec.parallel_for(parts.size(), [&](std::size_t b, std::size_t e) {
         for (std::size_t k = b; k < e; ++k) {
             Prototype& pr = g.protos_[k];
-            pr.bvh = accel::Bvh::build(boxes[k], prototype_build_options(pr, options), exec);
+            const std::vector<std::uint8_t> kinds =
+                options.max_leaf_size <= std::uint32_t(kPacket) ? build_kinds(pr) : std::vector<std::uint8_t>{};
+            pr.bvh = accel::Bvh::build(boxes[k], prototype_build_options(pr, options), exec, kinds);
             reorder_to_leaf_order(pr);
             if (options.max_leaf_size <= std::uint32_t(kPacket)) pack_leaves(pr);  // 0: automatic
         }
