@@ -309,7 +309,7 @@ private:
         if (pr.packing == Prototype::Packing::discs) return packed(pr.disc_blocks, DiscPacketRay(ray));
         const auto np = std::uint32_t(pr.primitives.size());
         const Triangle::RayShear rs = shear_for(pr, ray);
-        auto item_blocks = [&](std::uint32_t i, const Ray& r) -> bool {
+        auto item_occludes = [&](std::uint32_t i, const Ray& r) -> bool {
             if (i < np) {
                 const PrimRef ref = pr.primitives.ref(i);
                 return ref.type() == PrimType::triangle
@@ -331,10 +331,10 @@ private:
                 if (code <= kPacketCodes) return occluded_block(pr.triangle_blocks[first], int(code), r, tri_ray);
                 if (code <= 2 * kPacketCodes)
                     return occluded_block(pr.disc_blocks[first], int(code - kPacketCodes), r, disc_ray);
-                return item_blocks(first, r);
+                return item_occludes(first, r);
             }, mixed_leaf_memory(pr));
         }
-        return pr.bvh.occluded(ray, item_blocks);
+        return pr.bvh.occluded(ray, item_occludes);
     }
 
     /// Where a packed prototype's leaf packets are, for the traversal to prefetch them.
