@@ -197,6 +197,13 @@ TEST_CASE("bvh: kinds keep leaves homogeneous and single kinds alone", "[accel]"
     CHECK(par.node_count() == bvh.node_count());
     CHECK(std::equal(par.primitive_indices().begin(), par.primitive_indices().end(),
                      bvh.primitive_indices().begin(), bvh.primitive_indices().end()));
+    // One kind everywhere builds exactly the tree of no kinds (single-kind scenes unchanged).
+    const std::vector<std::uint8_t> zeros(boxes.size(), 0);
+    const accel::Bvh plain = accel::Bvh::build(boxes, o), zero = accel::Bvh::build(boxes, o, accel::SerialExecutor{}, zeros);
+    REQUIRE(plain.node_count() == zero.node_count());
+    CHECK(std::memcmp(plain.nodes().data(), zero.nodes().data(), plain.node_count() * sizeof(accel::BvhNode)) == 0);
+    CHECK(std::equal(plain.primitive_indices().begin(), plain.primitive_indices().end(),
+                     zero.primitive_indices().begin(), zero.primitive_indices().end()));
     const std::vector<std::uint8_t> short_kinds(boxes.size() - 1, 0);
     CHECK_THROWS_AS(accel::Bvh::build(boxes, o, accel::SerialExecutor{}, short_kinds), std::invalid_argument);
 }
