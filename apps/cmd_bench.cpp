@@ -35,6 +35,7 @@
 #include "ararat/tools/bench_util.hpp"
 #include "ararat/tools/parallel_tbb.hpp"
 #include "ararat/tools/ray_file.hpp"
+#include "ararat/tools/ray_sets.hpp"
 #include "ararat/tools/trace_file_rays.hpp"
 #include "commands.hpp"
 
@@ -46,48 +47,8 @@ using BenchTbbExecutor = TbbExecutor;  // ararat/tools/parallel_tbb.hpp
 using tools::FileHit;
 using tools::FileRay;
 
-struct RaySet {
-    std::string name;
-    std::uint32_t query = 0;  // 0 closest, 1 occlusion
-    std::vector<FileRay> rays;
-};
-
-/// Ray sets over the finite box b (file coordinates): nadir = orthographic grid looking down;
-/// incoherent = uniform origins in the box, uniform directions; shadow = uniform origins
-/// towards the sun (zenith 30 deg, azimuth 45 deg), occlusion query.
-RaySet make_rays(const std::string& name, const Bbox3<double>& b, std::size_t n, std::uint64_t seed) {
-    RaySet s;
-    s.name = name;
-    s.rays.reserve(n);
-    const Vec3d lo = b.lo, ext = b.diagonal();
-    const float inf = std::numeric_limits<float>::infinity();
-    if (name == "nadir") {
-        const auto side = std::size_t(std::ceil(std::sqrt(double(n))));
-        for (std::size_t j = 0; j < side; ++j)
-            for (std::size_t i = 0; i < side && s.rays.size() < n; ++i) {
-                const double x = lo.x + ext.x * (double(i) + 0.5) / double(side);
-                const double y = lo.y + ext.y * (double(j) + 0.5) / double(side);
-                s.rays.push_back({float(x), float(y), float(b.hi.z + 1.0), 0.f, 0.f, 0.f, -1.f, inf});
-            }
-    } else if (name == "incoherent" || name == "shadow") {
-        s.query = name == "shadow" ? 1 : 0;
-        const Vec3d sun = direction_from_angles(radians(30), radians(45));
-        for (std::size_t i = 0; i < n; ++i) {
-            RngStream rng(seed, i, name == "shadow" ? 1u : 0u, 0);
-            const Vec3d o = lo + Vec3d(ext.x * rng.next_double(), ext.y * rng.next_double(), ext.z * rng.next_double());
-            Vec3d d = sun;
-            if (s.query == 0) {
-                const double z = 2 * rng.next_double() - 1, phi = kTwoPi * rng.next_double();
-                const double r = std::sqrt(std::max(0.0, 1 - z * z));
-                d = {r * std::cos(phi), r * std::sin(phi), z};
-            }
-            s.rays.push_back({float(o.x), float(o.y), float(o.z), 0.f, float(d.x), float(d.y), float(d.z), inf});
-        }
-    } else {
-        throw Error("unknown ray set '" + name + "' (nadir, incoherent, shadow)");
-    }
-    return s;
-}
+using tools::make_ray_set;
+using tools::RaySet;
 
 using tools::median;
 using tools::split_list;
@@ -112,12 +73,9 @@ int run_bench(const BenchOptions& o, const GlobalOptions& g) {
     if (!o.synthetic.empty()) {
         if (o.synthetic != "discs" && o.synthetic != "triangles")
             throw Error("--synthetic must be discs or triangles");
-        synthetic::CanopyParams p;  // LAI 3, 2 m layer, spherical leaf angles, r = 5 cm
-        p.triangles = o.synthetic == "triangles";
-        p.ground = false;           // the yardstick traces the same leaves, nothing else
-        p.seed = o.seed;
-        const double area = double(o.n) * kPi * p.leaf_radius * p.leaf_radius / p.lai;
-        p.tile_x = p.tile_y = std::sqrt(area);
+        // LAI 3, 2 m layer, spherical leaf angles, r = 5 cm; no ground: the yardstick
+        // traces the same leaves, nothing else
+        const synthetic::CanopyParams p = synthetic::bench_canopy(o.n, o.synthetic == "triangles", o.seed);
         synthetic::add_poisson_canopy(d, p);
         label = "synthetic-" + o.synthetic + "-" + std::to_string(o.n);
     } else {
@@ -176,7 +134,7 @@ int run_bench(const BenchOptions& o, const GlobalOptions& g) {
             s.name = name;
         } else {
             if (box.empty()) throw Error("bench: the scene has no finite geometry to aim rays at");
-            s = make_rays(name, box, o.n_rays, o.seed);
+            s = make_ray_set(name, box, o.n_rays, o.seed);
         }
         if (!o.dump_rays.empty()) {
             std::filesystem::create_directories(o.dump_rays);

@@ -51,6 +51,19 @@ struct CanopyParams {
     std::uint64_t seed = 1;
 };
 
+/// The benchmark canopy of `ararat bench --synthetic` (issue 4): about n leaves (discs, or
+/// triangles of the same area), LAI 3, 2 m layer, spherical leaf angles, r = 5 cm, no ground,
+/// on the square tile that LAI 3 needs.
+inline CanopyParams bench_canopy(std::size_t n, bool triangles, std::uint64_t seed = 1) {
+    CanopyParams p;
+    p.triangles = triangles;
+    p.ground = false;
+    p.seed = seed;
+    const double area = double(n) * kPi * p.leaf_radius * p.leaf_radius / p.lai;
+    p.tile_x = p.tile_y = std::sqrt(area);
+    return p;
+}
+
 /// Number of leaves for the parameters: round(LAI * tile area / leaf area).
 inline std::size_t leaf_count(const CanopyParams& p) {
     return std::size_t(std::llround(p.lai * p.tile_x * p.tile_y / (kPi * p.leaf_radius * p.leaf_radius)));

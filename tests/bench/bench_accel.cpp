@@ -1,0 +1,177 @@
+// Acceleration throughput as a google-benchmark program (issue 4; `ararat bench` prints the
+// same measurements as JSON lines for scripts, this one is for google-benchmark's tooling:
+// --benchmark_filter, --benchmark_repetitions, --benchmark_format=json, ...):
+//   build/bench/bench_accel [SCENE | --obj FILE | --synthetic triangles|discs] [--n N]
+//                           [--load-rays DIR] [--rays N] [--raysets nadir,incoherent,shadow]
+//                           [--benchmark_...]
+// Default: the synthetic triangle canopy of 100 000 leaves (LAI 3, 2 m layer, spherical leaf
+// angles, r = 5 cm) and 200 000 generated rays per set. Benchmarks:
+//   build/T             SceneGeometry build with T oneTBB threads (counters: bytes per primitive)
+//   SET/QUERY/T         closest-hit or any-hit over every ray of the set with T threads;
+//                       the "rays" counter is the rate (rays per second, wall clock)
+// Bad arguments and unreadable files: one line on stderr, exit status 2.
+#include <benchmark/benchmark.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <atomic>
+#include <cstdint>
+#include <cstdio>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include "ararat/core/error.hpp"
+#include "ararat/io/scene_reader.hpp"
+#include "ararat/scene/build_geometry.hpp"
+#include "ararat/scene/synthetic.hpp"
+#include "ararat/scene/traceable.hpp"
+#include "ararat/tools/bench_util.hpp"
+#include "ararat/tools/parallel_tbb.hpp"
+#include "ararat/tools/ray_file.hpp"
+#include "ararat/tools/ray_sets.hpp"
+#include "ararat/tools/trace_file_rays.hpp"
+
+using namespace ararat;
+
+namespace {
+
+struct Options {
+    std::string scene, synthetic = "triangles", load_rays, raysets = "nadir,incoherent,shadow";
+    std::size_t n = 100000, rays = 200000;
+};
+
+Options parse(int argc, char** argv) {
+    Options o;
+    auto value = [&](int& i) -> std::string {
+        if (i + 1 >= argc) throw Error(std::string("bench_accel: ") + argv[i] + " needs a value");
+        return argv[++i];
+    };
+    auto count = [&](int& i) -> std::size_t {
+        const std::string flag = argv[i], v = value(i);
+        const std::vector<int> x = tools::int_list(v, flag);
+        if (x.size() != 1 || x[0] <= 0) throw Error("bench_accel: " + flag + " needs one positive integer");
+        return std::size_t(x[0]);
+    };
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        if (a == "--obj") o.scene = value(i), o.synthetic.clear();
+        else if (a == "--synthetic") o.synthetic = value(i);
+        else if (a == "--n") o.n = count(i);
+        else if (a == "--rays") o.rays = count(i);
+        else if (a == "--load-rays") o.load_rays = value(i);
+        else if (a == "--raysets") o.raysets = value(i);
+        else if (!a.empty() && a[0] != '-') o.scene = a, o.synthetic.clear();
+        else throw Error("bench_accel: unknown option " + a);
+    }
+    if (!o.synthetic.empty() && o.synthetic != "triangles" && o.synthetic != "discs")
+        throw Error("bench_accel: --synthetic must be triangles or discs");
+    return o;
+}
+
+struct Case {
+    io::SceneDescription description;
+    SceneGeometry geometry;
+    std::vector<tools::RaySet> sets;
+    std::vector<std::vector<Ray>> traced;  ///< per set, in traced coordinates
+};
+
+Case& the_case() {
+    static Case c;
+    return c;
+}
+
+void load(const Options& o) {
+    Case& c = the_case();
+    if (o.synthetic.empty()) {
+        io::ReadOptions ro;
+        ro.require_materials = false;  // a plain OBJ has none
+        c.description = io::read_scene(o.scene, ro);
+    } else {
+        synthetic::add_poisson_canopy(c.description, synthetic::bench_canopy(o.n, o.synthetic == "triangles"));
+    }
+    c.geometry = build_scene_geometry(c.description, {}, TbbExecutor{});
+    Bbox3<double> box;
+    if (!c.geometry.bounds().empty())
+        box = Bbox3<double>(Vec3d(c.geometry.bounds().lo) + c.geometry.offset(),
+                            Vec3d(c.geometry.bounds().hi) + c.geometry.offset());
+    for (const auto& name : tools::split_list(o.raysets)) {
+        tools::RaySet s;
+        if (!o.load_rays.empty()) {
+            if (!tools::read_ray_file(o.load_rays + "/rays_" + name + ".bin", s.query, s.rays)) continue;
+            s.name = name;
+        } else {
+            if (box.empty()) throw Error("bench_accel: the scene has no finite geometry to aim rays at");
+            s = tools::make_ray_set(name, box, o.rays, 1);
+        }
+        c.traced.push_back(tools::traced_rays(c.geometry, s.rays));
+        c.sets.push_back(std::move(s));
+    }
+}
+
+void bm_build(benchmark::State& state) {
+    const Case& c = the_case();
+    tbb::task_arena arena(int(state.range(0)));
+    std::size_t bytes = 0, prims = 0;
+    for (auto _ : state) {
+        SceneGeometry g;
+        arena.execute([&] { g = build_scene_geometry(c.description, {}, TbbExecutor{}); });
+        bytes = g.memory_bytes();
+        prims = g.instanced_primitive_count();
+        benchmark::DoNotOptimize(bytes);
+    }
+    state.counters["prims"] = double(prims);
+    state.counters["bytes_per_prim"] = prims ? double(bytes) / double(prims) : 0.0;
+}
+
+void bm_trace(benchmark::State& state, std::size_t set) {
+    const Case& c = the_case();
+    const std::vector<Ray>& rays = c.traced[set];
+    const bool occlusion = c.sets[set].query == 1;
+    tbb::task_arena arena(int(state.range(0)));
+    std::size_t hits = 0;
+    for (auto _ : state) {
+        std::atomic<std::size_t> n_hit{0};
+        arena.execute([&] {
+            tbb::parallel_for(tbb::blocked_range<std::size_t>(0, rays.size(), 1024),
+                              [&](const tbb::blocked_range<std::size_t>& br) {
+                                  std::size_t local = 0;
+                                  for (std::size_t i = br.begin(); i < br.end(); ++i)
+                                      local += tools::is_hit(tools::trace_file_ray(c.geometry, rays[i], occlusion),
+                                                             occlusion);
+                                  n_hit += local;
+                              });
+        });
+        hits = n_hit;
+    }
+    state.counters["rays"] =
+        benchmark::Counter(double(rays.size()), benchmark::Counter::kIsIterationInvariantRate);
+    state.counters["hit_frac"] = rays.empty() ? 0.0 : double(hits) / double(rays.size());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    benchmark::Initialize(&argc, argv);  // removes the --benchmark_* flags
+    try {
+        const Options o = parse(argc, argv);
+        load(o);
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "%s\n", e.what());
+        return 2;
+    }
+    const Case& c = the_case();
+    benchmark::RegisterBenchmark("build", bm_build)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+    for (std::size_t s = 0; s < c.sets.size(); ++s) {
+        const std::string name = c.sets[s].name + (c.sets[s].query == 1 ? "/occluded" : "/closest");
+        benchmark::RegisterBenchmark(name.c_str(), [s](benchmark::State& st) { bm_trace(st, s); })
+            ->Arg(1)
+            ->Arg(2)
+            ->Unit(benchmark::kMillisecond)
+            ->UseRealTime();
+    }
+    benchmark::RunSpecifiedBenchmarks();
+    benchmark::Shutdown();
+    return 0;
+}
