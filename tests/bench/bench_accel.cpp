@@ -152,8 +152,19 @@ void bm_trace(benchmark::State& state, std::size_t set) {
 
 }  // namespace
 
+static void print_help() {
+    std::printf(
+        "bench_accel: acceleration build and ray throughput (google-benchmark)\n"
+        "  bench_accel [SCENE | --obj FILE | --synthetic triangles|discs] [--n N]\n"
+        "              [--load-rays DIR] [--rays N] [--raysets nadir,incoherent,shadow] [--benchmark_...]\n"
+        "  default: --synthetic triangles --n 100000 --rays 200000 (generated ray sets)\n"
+        "  benchmarks: build/T (bytes_per_prim), SET/QUERY/T (rays = rays per second), T = 1, 2 threads\n"
+        "google-benchmark's options:\n");
+    benchmark::PrintDefaultHelp();
+}
+
 int main(int argc, char** argv) {
-    benchmark::Initialize(&argc, argv);  // removes the --benchmark_* flags
+    benchmark::Initialize(&argc, argv, print_help);  // removes the --benchmark_* flags
     try {
         const Options o = parse(argc, argv);
         load(o);
