@@ -4,13 +4,9 @@
 // and scripts/bench puts them side by side (tests/bench/README.md).
 //
 // Ray and hit files: ararat/tools/ray_file.hpp.
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <tbb/parallel_invoke.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -47,11 +43,9 @@ using BenchTbbExecutor = TbbExecutor;  // ararat/tools/parallel_tbb.hpp
 using tools::FileHit;
 using tools::FileRay;
 
-using tools::make_ray_set;
 using tools::RaySet;
 
 using tools::median;
-using tools::split_list;
 using tools::process_cpu_seconds;
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -125,22 +119,14 @@ int run_bench(const BenchOptions& o, const GlobalOptions& g) {
 
     // 3. Ray sets: loaded, or generated over the finite box (file coordinates).
     std::vector<RaySet> sets;
-    Bbox3<double> box;
-    if (!geom.bounds().empty()) box = Bbox3<double>(Vec3d(geom.bounds().lo) + geom.offset(), Vec3d(geom.bounds().hi) + geom.offset());
-    for (const auto& name : split_list(o.raysets)) {
-        RaySet s;
-        if (!o.load_rays.empty()) {
-            if (!tools::read_ray_file(o.load_rays + "/rays_" + name + ".bin", s.query, s.rays)) continue;
-            s.name = name;
-        } else {
-            if (box.empty()) throw Error("bench: the scene has no finite geometry to aim rays at");
-            s = make_ray_set(name, box, o.n_rays, o.seed);
-        }
-        if (!o.dump_rays.empty()) {
-            std::filesystem::create_directories(o.dump_rays);
-            tools::write_ray_file(o.dump_rays + "/rays_" + name + ".bin", s.query, s.rays);
-        }
-        sets.push_back(std::move(s));
+    try {
+        sets = tools::ray_sets(o.raysets, o.load_rays, tools::file_box(geom), o.n_rays, o.seed);
+    } catch (const Error& e) {
+        throw Error(std::string("bench: ") + e.what());
+    }
+    if (!o.dump_rays.empty()) {
+        std::filesystem::create_directories(o.dump_rays);
+        for (const RaySet& s : sets) tools::write_ray_file(o.dump_rays + "/rays_" + s.name + ".bin", s.query, s.rays);
     }
 
     // 4. Trace: rays converted to traced coordinates once (not timed), then timed per thread
@@ -154,23 +140,11 @@ int run_bench(const BenchOptions& o, const GlobalOptions& g) {
             std::vector<double> times, cpu;
             std::size_t n_hit = 0;
             for (int r = 0; r < reps; ++r) {
-                std::atomic<std::size_t> hit_count{0};
                 const double c0 = process_cpu_seconds();
                 const auto t0 = std::chrono::steady_clock::now();
-                arena.execute([&] {
-                    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, rays.size(), 1024),
-                                      [&](const tbb::blocked_range<std::size_t>& br) {
-                                          std::size_t local = 0;
-                                          for (std::size_t i = br.begin(); i < br.end(); ++i) {
-                                              hits[i] = tools::trace_file_ray(geom, rays[i], occlusion);
-                                              local += tools::is_hit(hits[i], occlusion);
-                                          }
-                                          hit_count += local;
-                                      });
-                });
+                arena.execute([&] { n_hit = tools::trace_all(geom, rays, occlusion, hits.data()); });
                 times.push_back(seconds_since(t0));
                 cpu.push_back(process_cpu_seconds() - c0);
-                n_hit = hit_count;
             }
             const double med = median(times);
             emit({{"type", "trace"}, {"tracer", "ararat"}, {"scene", label}, {"rayset", s.name},

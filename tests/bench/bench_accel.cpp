@@ -11,11 +11,8 @@
 //                       the "rays" counter is the rate (rays per second, wall clock)
 // Bad arguments and unreadable files: one line on stderr, exit status 2.
 #include <benchmark/benchmark.h>
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
-#include <atomic>
 #include <cstdint>
 #include <cstdio>
 #include <exception>
@@ -50,8 +47,8 @@ Options parse(int argc, char** argv) {
     };
     auto count = [&](int& i) -> std::size_t {
         const std::string flag = argv[i], v = value(i);
-        const std::vector<int> x = tools::int_list(v, flag);
-        if (x.size() != 1 || x[0] <= 0) throw Error("bench_accel: " + flag + " needs one positive integer");
+        const std::vector<int> x = tools::int_list(v, flag, 0);  // (0 and below become 0)
+        if (x.size() != 1 || x[0] == 0) throw Error("bench_accel: " + flag + " needs one positive integer");
         return std::size_t(x[0]);
     };
     for (int i = 1; i < argc; ++i) {
@@ -92,22 +89,8 @@ void load(const Options& o) {
         synthetic::add_poisson_canopy(c.description, synthetic::bench_canopy(o.n, o.synthetic == "triangles"));
     }
     c.geometry = build_scene_geometry(c.description, {}, TbbExecutor{});
-    Bbox3<double> box;
-    if (!c.geometry.bounds().empty())
-        box = Bbox3<double>(Vec3d(c.geometry.bounds().lo) + c.geometry.offset(),
-                            Vec3d(c.geometry.bounds().hi) + c.geometry.offset());
-    for (const auto& name : tools::split_list(o.raysets)) {
-        tools::RaySet s;
-        if (!o.load_rays.empty()) {
-            if (!tools::read_ray_file(o.load_rays + "/rays_" + name + ".bin", s.query, s.rays)) continue;
-            s.name = name;
-        } else {
-            if (box.empty()) throw Error("bench_accel: the scene has no finite geometry to aim rays at");
-            s = tools::make_ray_set(name, box, o.rays, 1);
-        }
-        c.traced.push_back(tools::traced_rays(c.geometry, s.rays));
-        c.sets.push_back(std::move(s));
-    }
+    c.sets = tools::ray_sets(o.raysets, o.load_rays, tools::file_box(c.geometry), o.rays, 1);
+    for (const tools::RaySet& s : c.sets) c.traced.push_back(tools::traced_rays(c.geometry, s.rays));
 }
 
 void bm_build(benchmark::State& state) {
@@ -131,20 +114,7 @@ void bm_trace(benchmark::State& state, std::size_t set) {
     const bool occlusion = c.sets[set].query == 1;
     tbb::task_arena arena(int(state.range(0)));
     std::size_t hits = 0;
-    for (auto _ : state) {
-        std::atomic<std::size_t> n_hit{0};
-        arena.execute([&] {
-            tbb::parallel_for(tbb::blocked_range<std::size_t>(0, rays.size(), 1024),
-                              [&](const tbb::blocked_range<std::size_t>& br) {
-                                  std::size_t local = 0;
-                                  for (std::size_t i = br.begin(); i < br.end(); ++i)
-                                      local += tools::is_hit(tools::trace_file_ray(c.geometry, rays[i], occlusion),
-                                                             occlusion);
-                                  n_hit += local;
-                              });
-        });
-        hits = n_hit;
-    }
+    for (auto _ : state) arena.execute([&] { hits = tools::trace_all(c.geometry, rays, occlusion); });
     state.counters["rays"] =
         benchmark::Counter(double(rays.size()), benchmark::Counter::kIsIterationInvariantRate);
     state.counters["hit_frac"] = rays.empty() ? 0.0 : double(hits) / double(rays.size());
@@ -169,7 +139,8 @@ int main(int argc, char** argv) {
         const Options o = parse(argc, argv);
         load(o);
     } catch (const std::exception& e) {
-        std::fprintf(stderr, "%s\n", e.what());
+        const std::string msg = e.what();
+        std::fprintf(stderr, "%s%s\n", msg.rfind("bench_accel:", 0) == 0 ? "" : "bench_accel: ", msg.c_str());
         return 2;
     }
     const Case& c = the_case();

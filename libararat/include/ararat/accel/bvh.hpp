@@ -181,7 +181,8 @@ private:
     /// 160-byte triangle packet wherever it starts). A leaf without known payload memory gets
     /// leaf_base = the root node and stride 0 (in cache). (GCC compiles the select as a branch,
     /// which follows the traversal's own is_leaf test; a forced arithmetic select measured the
-    /// same.) Done for every child entered, the nearest too, which the next iteration tests at
+    /// same in the fourth session and slower in the fifth, 0.76-0.77 against 0.80 paired at 10^4
+    /// incoherent.) Done for every child entered, the nearest too, which the next iteration tests at
     /// once: its lines are then requested together, the child-reference line included, instead
     /// of that line after the slab test (1.03-1.12x at 10^5-10^6 triangles, paired yardstick).
     /// Prefetching the leaf packets too gave 1.2-1.5x at 10^6 triangles, 1.03-1.08x at 10^4-10^5.

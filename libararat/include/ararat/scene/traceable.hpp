@@ -422,35 +422,34 @@ private:
         const auto items = pr.bvh.primitive_indices();
         const auto np = std::uint32_t(pr.primitives.size());
         const auto& set = pr.primitives;
-        // Check the layout the packets rely on; otherwise keep the per-item path.
+        auto packable = [&](std::uint32_t item) {
+            return item < np && (set.ref(item).type() == PrimType::triangle || set.ref(item).type() == PrimType::disc);
+        };
+        // Check the layout the packets rely on (a leaf of several items: consecutive items of
+        // one packable type, consecutive in that type's array); otherwise keep the per-item path.
         for (const auto& n : pr.bvh.nodes())
             for (auto c : n.child) {
-                if (!accel::is_leaf(c) || accel::leaf_count(c) == 0) continue;
                 const std::uint32_t first = accel::leaf_first(c), count = accel::leaf_count(c);
+                if (!accel::is_leaf(c) || count <= 1) continue;
                 const std::uint32_t i0 = items[first];
-                if (count > kPacketCodes) return;
-                for (std::uint32_t j = 0; j < count; ++j) {
-                    const std::uint32_t it = items[first + j];
-                    if (count > 1 && (it != i0 + j || it >= np || set.ref(it).type() != set.ref(i0).type() ||
-                                      set.ref(it).index() != set.ref(i0).index() + j ||
-                                      (set.ref(it).type() != PrimType::triangle && set.ref(it).type() != PrimType::disc)))
+                if (count > kPacketCodes || !packable(i0)) return;
+                const PrimRef r0 = set.ref(i0);
+                for (std::uint32_t j = 1; j < count; ++j)
+                    if (items[first + j] != i0 + j || i0 + j >= np ||
+                        set.ref(i0 + j) != PrimRef::make(r0.type(), r0.index() + j))
                         return;
-                }
             }
         pr.packing = Prototype::Packing::mixed;
         pr.bvh.relabel_leaves([&](std::uint32_t first, std::uint32_t count) -> accel::NodeRef {
             const std::uint32_t item = items[first];
-            const PrimType t = item < np ? set.ref(item).type() : PrimType::triangle;
-            if (item < np && t == PrimType::triangle) {
-                pr.triangle_blocks.push_back(
-                    TriangleBlock::make(&set.triangles()[set.ref(item).index()], item, int(count)));
+            if (!packable(item)) return accel::make_leaf(item, kSingleItemCode);
+            const PrimRef r = set.ref(item);
+            if (r.type() == PrimType::triangle) {
+                pr.triangle_blocks.push_back(TriangleBlock::make(&set.triangles()[r.index()], item, int(count)));
                 return accel::make_leaf(std::uint32_t(pr.triangle_blocks.size() - 1), count);
             }
-            if (item < np && t == PrimType::disc) {
-                pr.disc_blocks.push_back(DiscBlock::make(&set.discs()[set.ref(item).index()], item, int(count)));
-                return accel::make_leaf(std::uint32_t(pr.disc_blocks.size() - 1), kPacketCodes + count);
-            }
-            return accel::make_leaf(item, kSingleItemCode);
+            pr.disc_blocks.push_back(DiscBlock::make(&set.discs()[r.index()], item, int(count)));
+            return accel::make_leaf(std::uint32_t(pr.disc_blocks.size() - 1), kPacketCodes + count);
         });
     }
 

@@ -16,6 +16,7 @@
 #include "ararat/core/math.hpp"
 #include "ararat/core/rng.hpp"
 #include "ararat/core/vec.hpp"
+#include "ararat/tools/bench_util.hpp"
 #include "ararat/tools/ray_file.hpp"
 
 namespace ararat::tools {
@@ -60,6 +61,27 @@ inline RaySet make_ray_set(const std::string& name, const Bbox3<double>& b, std:
         throw Error("unknown ray set '" + name + "' (nadir, incoherent, shadow)");
     }
     return s;
+}
+
+/// The ray sets named in the comma list `names`: read from load_dir/rays_NAME.bin when
+/// load_dir is given (a set whose file is missing is skipped), else generated over the box b
+/// (file coordinates) with n rays each. Throws Error for an unknown name, an unreadable file
+/// or an empty box.
+inline std::vector<RaySet> ray_sets(const std::string& names, const std::string& load_dir, const Bbox3<double>& b,
+                                    std::size_t n, std::uint64_t seed) {
+    std::vector<RaySet> out;
+    for (const std::string& name : split_list(names)) {
+        RaySet s;
+        if (!load_dir.empty()) {
+            if (!read_ray_file(load_dir + "/rays_" + name + ".bin", s.query, s.rays)) continue;
+            s.name = name;
+        } else {
+            if (b.empty()) throw Error("the scene has no finite geometry to aim rays at");
+            s = make_ray_set(name, b, n, seed);
+        }
+        out.push_back(std::move(s));
+    }
+    return out;
 }
 
 }  // namespace ararat::tools

@@ -3,6 +3,11 @@
 /// File rays (ararat/tools/ray_file.hpp) through a SceneGeometry: conversion to traced
 /// coordinates and one query per ray, as `ararat bench` and the paired Embree yardstick
 /// (tests/bench/yardstick_paired.cpp) time them.
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <atomic>
+#include <cstddef>
 #include <limits>
 #include <vector>
 
@@ -41,5 +46,31 @@ inline FileHit trace_file_ray(const SceneGeometry& geom, const Ray& r, bool occl
 
 /// Whether a hit-file record is a hit (closest) or a blocked segment (occlusion).
 inline bool is_hit(const FileHit& h, bool occlusion) { return occlusion ? h.prim == 0 : h.prim != 0xFFFFFFFFu; }
+
+/// The finite geometry's box in file coordinates (empty if there is none): where generated
+/// ray sets are aimed.
+inline Bbox3<double> file_box(const SceneGeometry& geom) {
+    if (geom.bounds().empty()) return {};
+    return {Vec3d(geom.bounds().lo) + geom.offset(), Vec3d(geom.bounds().hi) + geom.offset()};
+}
+
+/// Every ray through geom, in chunks of 1024 through oneTBB (in the caller's task arena, so
+/// with its thread count), as `ararat bench` and tests/bench/bench_accel.cpp time them;
+/// hits[i] is written when hits is not null. Returns the number of hits (blocked segments).
+inline std::size_t trace_all(const SceneGeometry& geom, const std::vector<Ray>& rays, bool occlusion,
+                             FileHit* hits = nullptr) {
+    std::atomic<std::size_t> n_hit{0};
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, rays.size(), 1024),
+                      [&](const tbb::blocked_range<std::size_t>& br) {
+                          std::size_t local = 0;
+                          for (std::size_t i = br.begin(); i < br.end(); ++i) {
+                              const FileHit h = trace_file_ray(geom, rays[i], occlusion);
+                              if (hits) hits[i] = h;
+                              local += is_hit(h, occlusion);
+                          }
+                          n_hit += local;
+                      });
+    return n_hit;
+}
 
 }  // namespace ararat::tools
