@@ -14,6 +14,16 @@
 namespace ararat::cli {
 
 namespace {
+/// A TOML basic string holding s (for --set values built from flags).
+std::string toml_string(const std::string& s) {
+    std::string q = "\"";
+    for (char c : s) {
+        if (c == '"' || c == '\\') q += '\\';
+        q += c;
+    }
+    return q + "\"";
+}
+
 /// A one-line progress bar on stderr, redrawn at most every 0.1 s.
 class ProgressBar {
 public:
@@ -46,8 +56,10 @@ Action add_render(CLI::App& app, const GlobalOptions& g) {
     };
     auto o = std::make_shared<Opts>();
     app.description(
-        "Run a job file (TOML, FORMATS.md §3): reads the scene, traces, writes the results JSON\n"
-        "(every estimate with its standard error) and images. Example:\n"
+        "Run a job file (TOML, docs/job.md): reads the scene, traces, writes the results JSON\n"
+        "(docs/results.md: every estimate with its standard error) and images. Relative paths in\n"
+        "the job file are read from its folder; paths given here (-o, --set) from the current one.\n"
+        "Example:\n"
         "  ararat render data/examples/plane/job.toml --set sun.zenith_deg=45 -o out.json");
     app.add_option("job", o->job, "job file (TOML)")->required();
     app.add_option("--set", o->sets, "override a job field, e.g. --set sampling.rays_per_view=1e5 (repeatable)")
@@ -61,11 +73,22 @@ Action add_render(CLI::App& app, const GlobalOptions& g) {
                    "`ararat bench --load-rays DIR --raysets render_closest,render_shadow` (one thread)");
     return [o, &g]() {
         std::vector<std::string> sets = o->sets;
+        auto set_given = [&](const std::string& key) {
+            for (const auto& s : o->sets)
+                if (s.rfind(key + "=", 0) == 0) return true;
+            return false;
+        };
+        // one value per field: a flag and a --set of the same field would silently drop one
+        if (o->seed >= 0 && set_given("sampling.seed"))
+            throw CLI::ValidationError("--seed", "give either --seed or --set sampling.seed, not both");
+        if (!o->output.empty() && set_given("output.json"))
+            throw CLI::ValidationError("-o", "give either -o or --set output.json, not both");
         if (o->seed >= 0) sets.push_back("sampling.seed=" + std::to_string(o->seed));
+        if (!o->output.empty()) sets.push_back("output.json=" + toml_string(o->output));
         io::JobSpec job = io::load_job(o->job, sets);
-        if (!o->output.empty()) job.output.json = o->output;
         io::RunOptions ro;
         ro.threads = o->threads;
+        ro.command_line = g.command_line;
         ro.dump_rays_dir = o->dump_rays;
         ProgressBar bar;
         if (!g.quiet && stderr_is_terminal()) ro.progress = [&bar](double f) { bar(f); };
@@ -78,7 +101,8 @@ Action add_render(CLI::App& app, const GlobalOptions& g) {
                       << r.stats.rays_traced + r.stats.shadow_rays << " rays in " << r.stats.seconds << " s ("
                       << r.stats.threads << " threads)\n";
             if (!job.output.json.empty()) std::cerr << "ararat: results: " << job.output.json << "\n";
-            if (!job.output.image.empty()) std::cerr << "ararat: image: " << job.output.image << "\n";
+            for (const auto& v : r.views)  // the files actually written (one per view for brf maps)
+                if (!v.image.empty()) std::cerr << "ararat: image: " << v.image << "\n";
         }
         if (job.output.json.empty()) std::cout << io::results_to_json(r);
         return 0;

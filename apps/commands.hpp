@@ -5,11 +5,13 @@
 #include <CLI/CLI.hpp>
 
 #include <functional>
+#include <string>
 
 namespace ararat::cli {
 
 struct GlobalOptions {
     bool quiet = false;
+    std::string command_line;  ///< argv joined by spaces, for the results' provenance
 };
 
 using Action = std::function<int()>;

@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
     app.require_subcommand(1);
     app.fallthrough();  // global options (--quiet) may follow the subcommand
     GlobalOptions g;
+    for (int i = 0; i < argc; ++i) g.command_line += (i ? " " : "") + std::string(argv[i]);
     app.add_flag("-q,--quiet", g.quiet, "no progress bar or informational messages");
 
     std::map<CLI::App*, Action> actions;
@@ -35,7 +36,6 @@ int main(int argc, char** argv) {
         actions[sub] = adder(*sub, g);
     };
     add("render", "run a job file (TOML): radiance images, BRF, albedo, with standard errors", add_render);
-    // ARARAT_SUBCOMMANDS
     add("bench", "benchmark the acceleration structure (build, memory, rays/s; JSON lines)", add_bench);
     add("info", "counts, bounds, areas by material and memory of a scene file", add_info);
 
@@ -55,6 +55,9 @@ int main(int argc, char** argv) {
         if (!sub->parsed()) continue;
         try {
             return action();
+        } catch (const CLI::Error& e) {  // a usage error found by the action (conflicting options)
+            std::cerr << "ararat: " << e.what() << " (see ararat " << sub->get_name() << " --help)\n";
+            return 2;
         } catch (const ararat::Error& e) {
             std::cerr << "ararat: " << e.what() << "\n";
             return 1;

@@ -59,5 +59,14 @@ if(ARARAT_WITH_HEAVY)
 endif()
 if(TARGET ararat_job)
   target_compile_definitions(ararat_job PRIVATE ARARAT_HAVE_IMAGE=$<BOOL:$<TARGET_EXISTS:ararat_image>>)
+  # The source commit recorded in every result's provenance, refreshed at each build.
+  set(_gen ${CMAKE_BINARY_DIR}/generated)
+  add_custom_target(ararat_git_commit
+    COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${_gen}/ararat_git_commit.h
+            -P ${CMAKE_SOURCE_DIR}/cmake/git_commit.cmake
+    BYPRODUCTS ${_gen}/ararat_git_commit.h
+    COMMENT "" VERBATIM)
+  add_dependencies(ararat_job ararat_git_commit)
+  target_include_directories(ararat_job PRIVATE ${_gen})
 endif()
 set(ARARAT_ADAPTERS ${ARARAT_ADAPTERS} PARENT_SCOPE)

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Principal-plane plot of an `ararat render` result (brf sensor): total BRF with 2-SE bars,
 single (uncollided + collided) and multiple scattering, per band; + view zenith = the sun's
-side (hot spot), DESIGN §5.
+side (hot spot), docs/physics.md.
 
     .venv/bin/python scripts/plot_brf.py RESULT.json PLOT.png
 """

@@ -26,15 +26,34 @@ py::dict to_dict(const io::RunResult& r) {
     py::dict d;
     d["ararat_version"] = r.version;
     d["sensor"] = r.sensor;
+    d["quantity"] = r.quantity;
+    d["e_total"] = py::array_t<double>(py::ssize_t(r.e_total.size()), r.e_total.data());
+    py::dict geo;
+    geo["periodic"] = r.geometry.periodic;
+    geo["tile"] = r.geometry.tile;
+    geo["target"] = r.geometry.target;
+    geo["reference_z"] = r.geometry.reference_z;
+    geo["ground"] = r.geometry.ground;
+    d["geometry"] = geo;
+    py::dict prov;
+    prov["version"] = r.provenance.version;
+    prov["commit"] = r.provenance.commit;
+    prov["date_utc"] = r.provenance.date_utc;
+    prov["host"] = r.provenance.host;
+    prov["command_line"] = r.provenance.command_line;
+    prov["seed"] = r.provenance.seed;
+    prov["threads"] = r.provenance.threads;
+    d["provenance"] = prov;
     d["bands_nm"] = py::array_t<double>(py::ssize_t(nb), r.bands_nm.data());
     d["band_names"] = r.band_names;
-    std::vector<std::vector<double>> val, se, unc, unc_se, col, col_se, mul, mul_se;
+    std::vector<std::vector<double>> val, se, uns, uns_se, unc, unc_se, col, col_se, mul, mul_se;
     std::vector<double> zen, az;
     py::list views;
     for (const auto& v : r.views) {
         zen.push_back(v.zenith_deg);
         az.push_back(v.azimuth_deg);
         val.push_back(v.brf.value), se.push_back(v.brf.stderr);
+        uns.push_back(v.unscattered.value), uns_se.push_back(v.unscattered.stderr);
         unc.push_back(v.single_uncollided.value), unc_se.push_back(v.single_uncollided.stderr);
         col.push_back(v.single_collided.value), col_se.push_back(v.single_collided.stderr);
         mul.push_back(v.multiple.value), mul_se.push_back(v.multiple.stderr);
@@ -54,6 +73,8 @@ py::dict to_dict(const io::RunResult& r) {
     d["view_azimuth_deg"] = py::array_t<double>(py::ssize_t(az.size()), az.data());
     d[key] = matrix(val, nb);
     d["stderr"] = matrix(se, nb);
+    d["unscattered"] = matrix(uns, nb);
+    d["unscattered_stderr"] = matrix(uns_se, nb);
     d["single_uncollided"] = matrix(unc, nb);
     d["single_uncollided_stderr"] = matrix(unc_se, nb);
     d["single_collided"] = matrix(col, nb);
@@ -85,6 +106,8 @@ py::dict to_dict(const io::RunResult& r) {
     st["rays_traced"] = r.stats.rays_traced;
     st["shadow_rays"] = r.stats.shadow_rays;
     st["camera_paths"] = r.stats.camera_paths;
+    st["depth_limited_paths"] = r.stats.depth_limited;
+    st["transparent_limited_rays"] = r.stats.transparent_limited;
     st["seconds"] = r.stats.seconds;
     st["build_seconds"] = r.stats.build_seconds;
     st["trace_seconds"] = r.stats.trace_seconds;
@@ -108,13 +131,15 @@ void bind_render(py::module_& m) {
         .def_readwrite("value", &io::SpectrumSpec::value)
         .def_readwrite("file", &io::SpectrumSpec::file);
     py::class_<J> job(m, "Job",
-                      "A job (FORMATS.md §3): load one with load_job(path), or build one field by field:\n"
+                      "A job (docs/job.md): load one with load_job(path), or build one field by field:\n"
                       "  job = ararat.Job(); job.scene.objects = 'canopy.obj'; job.spectral.bands_nm = [650]");
     py::class_<J::Scene>(job, "Scene")
         .def_readwrite("objects", &J::Scene::objects)
         .def_readwrite("materials", &J::Scene::materials)
         .def_readwrite("periodic", &J::Scene::periodic)
-        .def_readwrite("tile", &J::Scene::tile);
+        .def_readwrite("tile", &J::Scene::tile)
+        .def_readwrite("ground_materials", &J::Scene::ground_materials,
+                       "materials whose surfaces are ground (infinite planes always are)");
     py::class_<J::Spectral>(job, "Spectral")
         .def_readwrite("bands_nm", &J::Spectral::bands_nm)
         .def_readwrite("rsr", &J::Spectral::rsr);

@@ -48,17 +48,20 @@ def test_bad_job_raises_with_location(tmp_path):
 
 
 def test_write_discs_and_sphere_projected_area(tmp_path):
-    # A single black horizontal disc under a white sky: HDRF = 1 - pi r^2 / A (nadir view).
+    # A single black horizontal disc over a white ground, sun and view at nadir (the hot spot):
+    # rays that miss the disc meet sunlit ground (BRF 1), rays that hit it see black, so
+    # BRF = 1 - pi r^2 / A within 4 binomial standard errors.
     scene = tmp_path / "d.obj"
-    ararat.write_discs(str(scene), [[0, 0, 1.0]], [[0, 0, 1.0]], 0.5, material="black", ground_material=None)
-    (tmp_path / "m.matlib").write_text("srm black 0\n")
+    ararat.write_discs(str(scene), [[0, 0, 1.0]], [[0, 0, 1.0]], 0.5, material="black", ground_material="white")
+    (tmp_path / "m.matlib").write_text("srm black 0\nsrm white 1\n")
     job = ararat.parse_job(
         "[scene]\nobjects = 'd.obj'\nmaterials = 'm.matlib'\n[spectral]\nbands_nm = [550]\n"
-        "[sun]\nirradiance = 0.0\n[sky]\nradiance = 1.0\n[sensor]\ntarget = [-1, -1, 1, 1]\n"
-        "[sampling]\nrays_per_view = 20000\n",
+        "[sun]\nzenith_deg = 0.0\n[sensor]\ntarget = [-1, -1, 1, 1]\n"
+        "[sampling]\nrays_per_view = 20000\nmax_order = 1\n",
         str(tmp_path / "job.toml"))
     res = ararat.render(job)
     expect = 1 - math.pi * 0.25 / 4
+    assert res["stderr"][0, 0] > 0
     assert abs(res["brf"][0, 0] - expect) < 4 * res["stderr"][0, 0]
 
 

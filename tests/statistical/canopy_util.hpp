@@ -1,6 +1,6 @@
 #pragma once
 // Poisson canopies traced through the real hierarchy (SceneGeometry), periodic, and the
-// "realized" turbid-medium quantities of the exact leaf normals drawn (VALIDATION.md §2-3).
+// "realized" turbid-medium quantities of the exact leaf normals drawn (docs/validation.md).
 #include <cmath>
 #include <vector>
 
@@ -58,7 +58,7 @@ struct Canopy {
         for (const auto& n : normals) s += std::abs(dot(n, w));
         return s / double(normals.size());
     }
-    /// Realized area scattering phase function (normalised as VALIDATION §3's Gamma, whose
+    /// Realized area scattering phase function (normalised as docs/validation.md's Gamma, whose
     /// integral over all exit directions is pi omega G): mean |w0.n||w.n| f, f = rho when the
     /// propagation directions w0 (in) and w (out) are on opposite sides of the leaf, tau else.
     double Gamma(const Vec3d& w0, const Vec3d& w, double rho, double tau) const {

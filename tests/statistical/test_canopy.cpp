@@ -1,5 +1,5 @@
 // Poisson canopies through the whole tracer (hierarchy, periodic wrap, integrator) against
-// turbid-medium answers (VALIDATION.md §2-3). Expected values use the leaf normals actually
+// turbid-medium answers (docs/validation.md). Expected values use the leaf normals actually
 // drawn (realized G and Gamma), so finite-sample noise of the leaf angles is not mistaken for
 // error; the analytic spherical / planophile / erectophile values are checked against those
 // realized ones separately.
@@ -119,13 +119,13 @@ TEST_CASE("turbid single scattering of small-disc canopies away from the hot spo
             CHECK(std::abs(col.mean - expect_collided) < 4 * sd_col);
             CHECK(std::abs(unc.mean - expect_uncollided) < 4 * sd_unc);
             if (angles == synthetic::LeafAngles::spherical) {
-                // the realized Gamma matches the analytic spherical one (VALIDATION §3)
+                // the realized Gamma matches the analytic spherical one (docs/validation.md)
                 const double cb = dot(w0, wv), beta = std::acos(std::clamp(cb, -1.0, 1.0));
                 const double gs = (rho + tau) / (3 * kPi) * (std::sin(beta) - beta * cb) + tau / 3 * cb;
                 CHECK(std::abs(gamma - gs) < 0.02 * gs);
             }
         }
-        // G(0) of the analytic distributions (VALIDATION §2)
+        // G(0) of the analytic distributions (docs/validation.md)
         const double g0 = c.G({0, 0, 1});
         if (angles == synthetic::LeafAngles::planophile) CHECK(std::abs(g0 - 8 / (3 * kPi)) < 0.01);
         if (angles == synthetic::LeafAngles::erectophile) CHECK(std::abs(g0 - 4 / (3 * kPi)) < 0.01);

@@ -1,4 +1,4 @@
-// The path tracer against exact answers (VALIDATION.md §1, §4) on a brute-force geometry, so
+// The path tracer against exact answers (docs/validation.md) on a brute-force geometry, so
 // these tests exercise only the integrator: Lambertian plane BRF = rho (exactly, every view and
 // sun angle), HDRF = rho under an isotropic sky, albedo = rho, and the white furnace (albedo 1,
 // HDRF 1) in a periodic disc canopy with conservative leaves.
@@ -45,7 +45,7 @@ TEST_CASE("Lambertian plane: BRF = rho exactly at every view and sun angle", "[i
             CHECK(r[v].total(1).stderr_mean() < 1e-6);
             CHECK(r[v].uncollided(1).mean == Approx(0.45).epsilon(1e-5));
             CHECK(r[v].collided(1).mean == 0.0);
-            CHECK(r[v].order(0, 1).mean == Approx(0.45).epsilon(1e-5));
+            CHECK(r[v].order(1, 1).mean == Approx(0.45).epsilon(1e-5));
         }
     }
 }
@@ -108,7 +108,7 @@ test::BruteGeometry furnace_canopy(std::uint32_t soil, std::uint32_t leaf) {
 }  // namespace
 
 TEST_CASE("white furnace: conservative periodic canopy has albedo 1 and HDRF 1", "[integrator]") {
-    // Leaves rho + tau = 1 over a white soil in a periodic tile absorb nothing (VALIDATION §4).
+    // Leaves rho + tau = 1 over a white soil in a periodic tile absorb nothing (docs/validation.md).
     Fixture f;
     const std::uint32_t soil = f.mats.add_lambertian("soil", constant(1.0), {}, -1, "test");
     const std::uint32_t leaf = f.mats.add_lambertian("leaf", constant(0.55), constant(0.45), -1, "test");

@@ -1,8 +1,6 @@
 // End-to-end validation through run_job (files in, results out): exact answers of
-// VALIDATION.md §1, §4, §6 on scenes written to a temporary folder, determinism across thread
+// docs/validation.md on scenes written to a temporary folder, determinism across thread
 // counts, spectral bundles against single-band runs, and the honesty of the error bars.
-#include <unistd.h>
-
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -14,50 +12,14 @@
 #include "ararat/io/job.hpp"
 #include "ararat/io/results.hpp"
 #include "catch.hpp"
+#include "render_util.hpp"
 
 using namespace ararat;
+using ararat::test::Scratch;
+using ararat::test::ground_mesh;
 namespace fs = std::filesystem;
 
 namespace {
-
-struct Scratch {
-    fs::path dir;
-    Scratch() {
-        static int k = 0;
-        dir = fs::temp_directory_path() / ("ararat_render_" + std::to_string(::getpid()) + "_" + std::to_string(k++));
-        fs::create_directories(dir);
-    }
-    ~Scratch() {
-        std::error_code ec;
-        fs::remove_all(dir, ec);
-    }
-    std::string write(const std::string& name, const std::string& text) const {
-        std::ofstream(dir / name) << text;
-        return (dir / name).string();
-    }
-    io::RunResult run(const std::string& job_text, const std::vector<std::string>& sets = {}, int threads = 2) const {
-        const io::JobSpec j = io::load_job(write("job.toml", job_text), sets);
-        io::RunOptions o;
-        o.threads = threads;
-        return io::run_job(j, o);
-    }
-};
-
-/// A square ground mesh [-h, h]^2 at z = 0 of n x n cells, 2 triangles each (shared vertices).
-std::string ground_mesh(int n, double h, const std::string& material) {
-    std::ostringstream s;
-    s.precision(17);
-    s << "usemtl " << material << "\n";
-    for (int j = 0; j <= n; ++j)
-        for (int i = 0; i <= n; ++i) s << "v " << -h + 2 * h * i / n << ' ' << -h + 2 * h * j / n << " 0\n";
-    auto id = [&](int i, int j) { return j * (n + 1) + i + 1; };
-    for (int j = 0; j < n; ++j)
-        for (int i = 0; i < n; ++i) {
-            s << "f " << id(i, j) << ' ' << id(i + 1, j) << ' ' << id(i + 1, j + 1) << "\n";
-            s << "f " << id(i, j) << ' ' << id(i + 1, j + 1) << ' ' << id(i, j + 1) << "\n";
-        }
-    return s.str();
-}
 
 const char* kBrfJob = R"([scene]
 objects = "scene.obj"
@@ -94,7 +56,7 @@ TEST_CASE("meshed Lambertian plane: BRF = rho exactly, no ray leaks through edge
 
 TEST_CASE("tilted Lambertian facet: BRF = rho (n.s) / cos(theta_sun)", "[render]") {
     // A meshed facet tilted by 20 deg towards +x (z = -x tan 20, n = (sin 20, 0, cos 20)),
-    // seen unobstructed from views on its side (VALIDATION §1).
+    // seen unobstructed from views on its side (docs/validation.md).
     Scratch s;
     s.write("m.matlib", "srm soil 0.5\n");
     const double a = radians(20.0);
@@ -116,46 +78,55 @@ TEST_CASE("tilted Lambertian facet: BRF = rho (n.s) / cos(theta_sun)", "[render]
 }
 
 namespace {
-/// A black sphere (r 1.5 at z 2) under a white isotropic sky, sun off: HDRF = 1 - the
-/// fraction of the target that the sphere's shadow along the view covers.
+/// A black sphere (r 1.5, centre at z 2) over a white ground (rho = 1) lit by the sun alone,
+/// seen from the sun's own direction (the hot spot): a ray that misses the sphere meets sunlit
+/// ground (its shadow ray retraces the view ray), so each sample is 1 or 0 and
+/// BRF = 1 - the fraction of the target that the sphere's projection along the view covers.
 const char* kSphereJob = R"([scene]
 objects = "scene.obj"
 materials = "m.matlib"
 [spectral]
 bands_nm = [550]
 [sun]
-irradiance = 0.0
-[sky]
-radiance = 1.0
+azimuth_deg = 90.0
 [sensor]
 type = "brf"
-view_zenith_deg = [0, 40, 60]
-view_azimuth_deg = [0]
-target = [-4, -4, 4, 4]
-reference_z = 2.0
+view_azimuth_deg = [90]
+target = [-10, -4, 4, 4]
+reference_z = 0.0
 [sampling]
 rays_per_view = 40000
+max_order = 1
 )";
 void write_black_sphere(const Scratch& s) {
-    s.write("m.matlib", "srm black 0\n");
-    s.write("scene.obj", "usemtl black\nv 0 0 2\nsph -1 1.5\n");
+    s.write("m.matlib", "srm black 0\nsrm white 1\n");
+    s.write("scene.obj", "v 0 0 1\nv 0 0 0\nusemtl white\nplane -2 -1\nusemtl black\nv 0 0 2\nsph -1 1.5\n");
+}
+/// The sphere's projection along a view of zenith theta onto the ground is an ellipse of area
+/// pi r^2 / cos(theta) (pi r^2 across the view, docs/validation.md), inside the target for
+/// theta <= 60 degrees: the expected BRF.
+double sphere_hot_spot_brf(double zenith_deg) {
+    return 1 - kPi * 1.5 * 1.5 / (112.0 * std::cos(radians(zenith_deg)));
+}
+std::vector<std::string> hot_spot(double zenith_deg, std::vector<std::string> more = {}) {
+    const std::string z = std::to_string(zenith_deg);
+    more.push_back("sun.zenith_deg=" + z);
+    more.push_back("sensor.view_zenith_deg=[" + z + "]");
+    return more;
 }
 }  // namespace
 
-TEST_CASE("sensor geometry: a black sphere covers pi r^2 of the target under a white sky", "[render]") {
-    // HDRF with only an isotropic sky: rays missing the sphere see the sky (1), rays hitting it
-    // see black. The sphere's shadow along a view of zenith theta on the horizontal reference
-    // plane is an ellipse of area pi r^2 / cos(theta) (pi r^2 across the view, VALIDATION
-    // §6), so HDRF = 1 - pi r^2 / (A cos theta) while the ellipse stays inside the target.
+TEST_CASE("sensor geometry: a black sphere covers pi r^2 of the target (hot spot over white ground)", "[render]") {
     Scratch s;
     write_black_sphere(s);
-    const io::RunResult r = s.run(kSphereJob);
-    for (const auto& v : r.views) {
-        const double expect = 1 - kPi * 1.5 * 1.5 / (64.0 * std::cos(radians(v.zenith_deg)));
-        INFO("view " << v.zenith_deg << " hdrf " << v.brf.value[0] << " +- " << v.brf.stderr[0]);
+    for (double zen : {0.0, 40.0, 60.0}) {
+        const io::RunResult r = s.run(kSphereJob, hot_spot(zen));
+        const auto& v = r.views.at(0);
+        const double expect = sphere_hot_spot_brf(zen);
+        INFO("view " << zen << " brf " << v.brf.value[0] << " +- " << v.brf.stderr[0] << " expect " << expect);
         // binomial standard error of the hit fraction; the reported one uses the sample's own
-        // fraction, which is within 4 SE (6.2e-3) of expect, moving sqrt(p(1-p)/N) by at most
-        // |d se / d p| * 6.2e-3 = 0.0062 * 6.2e-3 < 4e-5
+        // fraction, which is within 4 SE (about 5e-3) of expect, moving sqrt(p(1-p)/N) by at
+        // most |d se / d p| * 5e-3 < 4e-5
         CHECK(std::abs(v.brf.stderr[0] - std::sqrt(expect * (1 - expect) / 40000)) < 5e-5);
         CHECK(std::abs(v.brf.value[0] - expect) < 4 * v.brf.stderr[0]);
     }
@@ -164,14 +135,12 @@ TEST_CASE("sensor geometry: a black sphere covers pi r^2 of the target under a w
 TEST_CASE("honest error bars: +-2 SE covers the true value ~95% of the time over seeds", "[render]") {
     Scratch s;
     write_black_sphere(s);
-    const std::vector<std::string> job{"sensor.view_zenith_deg=[30]", "sampling.rays_per_view=1000"};
-    const double expect = 1 - kPi * 1.5 * 1.5 / (64.0 * std::cos(radians(30.0)));
+    const double expect = sphere_hot_spot_brf(30.0);
     const int seeds = 300;
     int covered = 0;
     for (int seed = 1; seed <= seeds; ++seed) {
-        std::vector<std::string> sets = job;
-        sets.push_back("sampling.seed=" + std::to_string(seed));
-        const io::RunResult r = s.run(kSphereJob, sets, 1);
+        const io::RunResult r = s.run(kSphereJob, hot_spot(30.0, {"sampling.rays_per_view=1000",
+                                                                  "sampling.seed=" + std::to_string(seed)}), 1);
         covered += std::abs(r.views[0].brf.value[0] - expect) < 2 * r.views[0].brf.stderr[0];
     }
     // coverage of a 2-sigma interval is 0.954; over 300 seeds its sd is 0.012: [0.90, 0.995]
@@ -266,6 +235,8 @@ TEST_CASE("sky map from an EXR: Lambertian plane HDRF = rho, image per band chan
 }
 
 TEST_CASE("perspective camera: a black sphere's image covers pi tan^2(alpha) of the image plane", "[render]") {
+    // The camera looks up at the sphere from below, so every ray that misses it escapes
+    // upwards into the white sky (the sky lights the scene from above the horizon only).
     Scratch s;
     s.write("m.matlib", "srm black 0\n");
     s.write("scene.obj", "usemtl black\nv 0 0 0\nsph -1 1\n");
@@ -280,7 +251,7 @@ irradiance = 0.0
 radiance = 1.0
 [sensor]
 type = "perspective"
-position = [0, 0, 10]
+position = [0, 0, -10]
 look_at = [0, 0, 0]
 fov_deg = 30.0
 pixels = [48, 32]
@@ -373,21 +344,24 @@ TEST_CASE("brf sensor images: one BRF map per view; a meshed plane's map is rho 
 }
 #endif
 
-TEST_CASE("solar disc: jittered shadow rays give rho (1 + cos alpha) / 2 on a plane", "[render]") {
-    // Directions uniform over a cone of half-angle alpha about the sun: the mean of cos(theta')
-    // is cos(theta_sun) (1 + cos alpha) / 2, so BRF = rho (1 + cos alpha) / 2 in every view.
+TEST_CASE("solar disc: a Lambertian plane has BRF = rho under a disc sun, also one crossing the horizon", "[render]") {
+    // A uniform disc of half-angle alpha: each shadow-ray sample carries 2E / (1 + cos alpha)
+    // and E_total integrates L max(0, z) over the disc, so BRF = rho exactly in expectation
+    // (docs/validation.md, Lambertian plane under any illumination).
     Scratch s;
     s.write("m.matlib", "srm soil 0.5\n");
     s.write("scene.obj", "v 0 0 1\nv 0 0 0\nusemtl soil\nplane -2 -1\n");
-    const double alpha = 10.0;
-    const auto r = s.run(kBrfJob, {"sun.half_angle_deg=10", "sampling.rays_per_view=20000",
-                                   "sensor.view_zenith_deg=[0, 45]"});
-    const double expect = 0.5 * (1 + std::cos(radians(alpha))) / 2;
-    for (const auto& v : r.views) {
-        INFO("view " << v.zenith_deg << " brf " << v.brf.value[0] << " +- " << v.brf.stderr[0] << " expect " << expect);
-        CHECK(v.brf.stderr[0] > 0);
-        CHECK(std::abs(v.brf.value[0] - expect) < 4 * v.brf.stderr[0]);
-        CHECK(std::abs(v.brf.value[0] - 0.5) > 4 * v.brf.stderr[0]);  // distinguishable from a point sun
+    for (double sun_zenith : {30.0, 85.0}) {  // 85 + 10 > 90: part of the disc below the horizon
+        const auto r = s.run(kBrfJob, {"sun.half_angle_deg=10", "sampling.rays_per_view=20000",
+                                       "sun.zenith_deg=" + std::to_string(sun_zenith), "sensor.view_zenith_deg=[0, 45]"});
+        for (const auto& v : r.views) {
+            INFO("sun " << sun_zenith << " view " << v.zenith_deg << " brf " << v.brf.value[0] << " +- "
+                        << v.brf.stderr[0]);
+            CHECK(v.brf.stderr[0] > 0);
+            CHECK(std::abs(v.brf.value[0] - 0.5) < 4 * v.brf.stderr[0]);
+            // the old normalisation, rho (1 + cos alpha) / 2, is 9 SE away at 30 degrees
+            if (sun_zenith == 30.0) CHECK(v.brf.stderr[0] < 0.5 * (1 - std::cos(radians(10.0))) / 2 / 6);
+        }
     }
 }
 

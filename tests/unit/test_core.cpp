@@ -2,6 +2,7 @@
 // benchmark programs' list and quantile helpers (tools/bench_util.hpp).
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "ararat/core/bbox.hpp"
 #include "ararat/core/error.hpp"
@@ -10,7 +11,10 @@
 #include "ararat/core/spectrum.hpp"
 #include "ararat/core/stats.hpp"
 #include "ararat/core/transform.hpp"
+#include "ararat/core/rng.hpp"
 #include "ararat/core/vec.hpp"
+#include "ararat/illumination/sun.hpp"
+#include "ararat/materials/material_table.hpp"
 #include "ararat/tools/bench_util.hpp"
 #include "catch.hpp"
 
@@ -164,7 +168,7 @@ TEST_CASE("spectral bundle: per-band arithmetic touches only N bands", "[core]")
     CHECK(c.size() == 3);
     CHECK(c[0] == 1.0f);
     CHECK(c[2] == 2.0f);
-    CHECK(c[3] == 0.0f);
+    // (entries past size() are never initialised, by design: nothing may be read there)
     CHECK(c.max_value() == 2.0f);
     CHECK(SpectralBundle(2, 0.f).is_black());
 }
@@ -222,4 +226,69 @@ TEST_CASE("bench helpers: comma lists of integers, quantiles", "[core]") {
     CHECK(tools::median({4, 1, 2, 3}) == 2.5);
     CHECK(tools::quantile({0, 10}, 0.25) == 2.5);
     CHECK(tools::quantile({}, 0.5) == 0);
+}
+
+TEST_CASE("rng: 64-bit sample indices give distinct streams; permute_index is a bijection", "[core]") {
+    RngStream a(3, 7, 5, 0), b(3, 7, 5 + (std::uint64_t(1) << 32), 0), c(3, 7, 5, 1);
+    const std::uint32_t x = a.next_u32(), y = b.next_u32(), z = c.next_u32();
+    CHECK(x != y);
+    CHECK(x != z);
+    for (std::uint64_t n : {1ull, 2ull, 3ull, 7ull, 64ull, 1000ull, 4097ull}) {
+        std::vector<int> seen(n, 0);
+        for (std::uint64_t i = 0; i < n; ++i) {
+            const std::uint64_t p = permute_index(i, n, 12345);
+            REQUIRE(p < n);
+            ++seen[p];
+        }
+        for (int k : seen) CHECK(k == 1);
+    }
+    // different keys give different orders
+    int same = 0;
+    for (std::uint64_t i = 0; i < 1000; ++i) same += permute_index(i, 1000, 1) == permute_index(i, 1000, 2);
+    CHECK(same < 20);
+}
+
+TEST_CASE("sun: disc sample weight and horizon-clipped horizontal irradiance", "[core]") {
+    const double alpha = 10.0;
+    const Sun up = Sun::from_angles(30, 0, alpha, {});
+    CHECK(up.sample_weight() == Approx(2 / (1 + std::cos(radians(alpha)))));
+    CHECK(up.horizontal_factor() == Approx(std::cos(radians(30.0))).epsilon(1e-12));  // all above
+    CHECK(Sun::from_angles(30, 0, 0, {}).horizontal_factor() == Approx(std::cos(radians(30.0))));
+    // partly below the horizon: brute-force midpoint quadrature over the cone
+    for (double zen : {85.0, 89.0, 89.9}) {
+        const Sun s = Sun::from_angles(zen, 40, alpha, {});
+        const double ca = std::cos(radians(alpha)), sa = std::sin(radians(alpha));
+        const int nm = 2000, np = 2000;
+        double sum = 0;
+        for (int i = 0; i < nm; ++i) {
+            const double mu = ca + (1 - ca) * (i + 0.5) / nm, st = std::sqrt(1 - mu * mu);
+            for (int j = 0; j < np; ++j) {
+                const double ph = 2 * kPi * (j + 0.5) / np;
+                const Vec3d d = s.frame.to_world(Vec3d{st * std::cos(ph), st * std::sin(ph), mu});
+                sum += std::max(0.0, d.z);
+            }
+        }
+        const double brute = sum * (1 - ca) / nm * (2 * kPi / np) / (kPi * sa * sa);
+        INFO("zenith " << zen);
+        CHECK(s.horizontal_factor() == Approx(brute).epsilon(1e-5));
+        CHECK(s.horizontal_factor() < 1.01 * std::max(brute, 0.0) + 1e-12);
+    }
+    CHECK(Sun::from_angles(89.9, 0, alpha, {}).horizontal_factor() > std::cos(radians(89.9)));  // disc reaches up
+}
+
+TEST_CASE("materials: P_T is finite for a material black at the band centres only", "[core]") {
+    // RSR band on [600, 700], centre 650: rho and tau are zero at 650 nm but not elsewhere
+    WavebandSet bands;
+    Waveband w;
+    w.name = "b";
+    w.rsr.x = {600, 700};
+    w.rsr.y = {1, 1};
+    w.centre_nm = 650;
+    bands.bands.push_back(w);
+    MaterialTable t(bands);
+    Tabulated rho{{600, 650, 700}, {0.4, 0.0, 0.4}}, tau{{600, 650, 700}, {0.2, 0.0, 0.2}};
+    const std::uint32_t m = t.add_lambertian("v", rho, tau, -1, "m.matlib:1");
+    const float pt = t.entry(m).p_transmit;
+    CHECK(std::isfinite(pt));
+    CHECK(pt == Approx(1.0 / 3.0).epsilon(1e-3));
 }

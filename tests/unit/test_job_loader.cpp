@@ -1,5 +1,6 @@
-// Job files: defaults, overrides and every class of bad input (FORMATS.md §3), each giving
+// Job files: defaults, overrides and every class of bad input (docs/job.md), each giving
 // "file:line: message" before any tracing.
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -137,4 +138,86 @@ TEST_CASE("job: missing files and bad TOML syntax", "[job]") {
     } catch (const IoError& e) {
         CHECK(std::string(e.what()).find("absent.toml: cannot open job file") != std::string::npos);
     }
+}
+
+TEST_CASE("job: integral floats are integers (1e5), others are not", "[job]") {
+    TempDir t;
+    CHECK(io::load_job(t.write("job.toml", kGood), {"sampling.rays_per_view=1e5"}).sampling.rays_per_view == 100000);
+    CHECK(error_of(t, kGood, {"sampling.rays_per_view=1.5e0"}).find("must be an integer") != std::string::npos);
+    CHECK(error_of(t, kGood, {"sampling.rays_per_view=1e20"}).find("must be an integer") != std::string::npos);
+    CHECK(error_of(t, kGood, {"sampling.rays_per_view=8e9"}).find("at most 2^32") != std::string::npos);
+}
+
+TEST_CASE("job: keys the chosen sensor does not use are warned about, with their line", "[job]") {
+    TempDir t;
+    const io::JobSpec j = io::load_job(t.write("job.toml", replace(kGood, "type = \"brf\"",
+                                                                      "type = \"brf\"\nposition = [0, 0, 10]")),
+                                       {"scene.tile=[0, 0, 1, 1]"});
+    REQUIRE(j.warnings.size() == 2);
+    CHECK(j.warnings[0].find("job.toml:10: sensor.position is not used by a brf sensor") != std::string::npos);
+    CHECK(j.warnings[1].find("scene.tile is not used by a scene that is not periodic") != std::string::npos);
+    const io::JobSpec p = io::load_job(t.write("job.toml", kGood), {"sensor.type=perspective"});
+    bool rays = false, views = false;
+    for (const auto& w : p.warnings) {
+        rays |= w.find("sampling.rays_per_view is not used by a perspective sensor") != std::string::npos;
+        views |= w.find("sensor.view_zenith_deg is not used by a perspective sensor") != std::string::npos;
+    }
+    CHECK(rays);
+    CHECK(views);
+    CHECK(io::load_job(t.write("job.toml", kGood)).warnings.empty());
+}
+
+TEST_CASE("job: paths given with --set are read from the current folder, like -o", "[job]") {
+    TempDir t;
+    const fs::path old = fs::current_path();
+    fs::create_directories(t.dir / "elsewhere");
+    fs::current_path(t.dir / "elsewhere");
+    const std::string job = t.write("job.toml", kGood);
+    const io::JobSpec j = io::load_job(job, {"output.json=\"r.json\""});
+    fs::current_path(old);
+    CHECK(fs::path(j.output.json) == (t.dir / "elsewhere" / "r.json").lexically_normal());
+    // written in the job file, the same name is read from the job file's folder
+    const io::JobSpec k = io::load_job(t.write("job.toml", std::string(kGood) + "[output]\njson = \"r.json\"\n"));
+    CHECK(fs::path(k.output.json) == (t.dir / "r.json").lexically_normal());
+}
+
+TEST_CASE("job: a folder or a scene file given as the job says what it is", "[job]") {
+    TempDir t;
+    try {
+        io::load_job(t.dir.string());
+        FAIL("no error");
+    } catch (const IoError& e) {
+        CHECK(std::string(e.what()).find("is a folder, not a job file") != std::string::npos);
+    }
+    const std::string obj = t.write("scene2.obj", "v 0 0 1\nv 0 0 0\nplane -2 -1\n");
+    try {
+        io::load_job(obj);
+        FAIL("no error");
+    } catch (const JobError& e) {
+        CHECK(std::string(e.what()).find("this looks like a scene file") != std::string::npos);
+    }
+}
+
+TEST_CASE("job: validate_job applies the loader's range checks to jobs built in code", "[job]") {
+    TempDir t;
+    io::JobSpec j = io::load_job(t.write("job.toml", kGood));
+    auto fails = [&](auto edit, const std::string& text) {
+        io::JobSpec k = j;
+        edit(k);
+        try {
+            io::validate_job(k);
+        } catch (const JobError& e) {
+            return std::string(e.what()).find(text) != std::string::npos;
+        }
+        return false;
+    };
+    CHECK(fails([](io::JobSpec& k) { k.sampling.rays_per_view = (std::int64_t(1) << 32) + 1; }, "rays_per_view"));
+    CHECK(fails([](io::JobSpec& k) { k.sampling.max_order = 20000; }, "max_order"));
+    CHECK(fails([](io::JobSpec& k) { k.sampling.target_rel_error = 2; }, "target_rel_error"));
+    CHECK(fails([](io::JobSpec& k) { k.scene.tile = std::array<double, 4>{1, 1, 0, 2}; }, "scene.tile"));
+    CHECK(fails([](io::JobSpec& k) { k.sensor.target = std::array<double, 4>{0, 0, 0, 0}; }, "sensor.target"));
+    CHECK(fails([](io::JobSpec& k) { k.output.image = "x.png"; }, "output.image"));
+    CHECK(fails([](io::JobSpec& k) { k.sun.half_angle_deg = 45; }, "half_angle"));
+    CHECK(fails([](io::JobSpec& k) { k.sun.azimuth_deg = std::nan(""); }, "azimuth"));
+    io::validate_job(j);  // the good job passes
 }

@@ -1,4 +1,4 @@
-// Material library reader (FORMATS.md §2): every keyword, file resolution, the real spectra.
+// Material library reader (docs/scene-format.md): every keyword, file resolution, the real spectra.
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -193,8 +193,34 @@ TEST_CASE("matlib: redefinitions keep the first; Wavefront MTL for plain OBJ", "
         "cube.mtl", m);
     CHECK(mat(m, "green").reflectance(0) == Approx(0.3));
     CHECK(mat(m, "plain").reflectance(0) == 1.0);
-    CHECK(m.warnings.size() == 1);
+    REQUIRE(m.warnings.size() == 2);  // the ignored statements, and the colour made grey
+    CHECK(m.warnings[1].find("cube.mtl:5: material 'green': Kd 0.1 0.5 0.3 is averaged to a grey reflectance 0.3") !=
+          std::string::npos);
     SceneDescription n;
     reader_test::require_error([&] { parse_material_library_text("newmtl x\n", "x.matlib", n); },
                                "x.matlib:1: ", "MTL");
+}
+
+TEST_CASE("matlib: srm rho= tau= pt= form, and a warning for a legacy P_T on a material with no tau", "[matlib]") {
+    TempDir dir;
+    dir.write("t.dat", "400 0.4\n900 0.5\n");
+    SceneDescription d;
+    parse_material_library_text("srm leaf rho=0.45 tau=0.4\nsrm l2 rho=0.3 tau=" + (dir.path / "t.dat").string() +
+                                    " pt=0.6\nsrm old 0.5 0.5\n",
+                                "x.matlib", d);
+    CHECK(mat(d, "leaf").reflectance(650) == 0.45);
+    CHECK(mat(d, "leaf").transmittance(650) == 0.4);
+    CHECK(mat(d, "leaf").p_transmit == -1.0);
+    CHECK(mat(d, "l2").transmittance(650) == Approx(0.45));
+    CHECK(mat(d, "l2").p_transmit == 0.6);
+    CHECK(mat(d, "old").transmittance.x.empty());  // legacy: 0.5 is P_T
+    REQUIRE(d.warnings.size() == 1);
+    CHECK(d.warnings[0].find("x.matlib:3: material 'old': the number after the reflectance is P_T") !=
+          std::string::npos);
+    CHECK(d.warnings[0].find("srm old rho=0.5 tau=0.5") != std::string::npos);
+    SceneDescription e;
+    reader_test::require_error([&] { parse_material_library_text("srm x rho=0.1 rho=0.2\n", "x.matlib", e); },
+                               "x.matlib:1: ", "each once");
+    reader_test::require_error([&] { parse_material_library_text("srm x rho=0.1 tau\n", "x.matlib", e); },
+                               "x.matlib:1: ", "key=value");
 }

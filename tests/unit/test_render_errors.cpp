@@ -1,4 +1,4 @@
-// run_job refuses bad input before tracing, with file:line messages (FORMATS §3, DESIGN §3).
+// run_job refuses bad input before tracing, with file:line messages (docs/job.md).
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -11,9 +11,12 @@
 #include "ararat/io/job.hpp"
 #include "ararat/io/results.hpp"
 #include "catch.hpp"
+#include "statistical/render_util.hpp"
 
 using namespace ararat;
 namespace fs = std::filesystem;
+
+using ararat::test::InDir;  // --set paths are relative to the current folder
 
 namespace {
 struct Dir {
@@ -32,6 +35,7 @@ struct Dir {
         return (d / n).string();
     }
     std::string error(const std::vector<std::string>& sets = {}) const {
+        const InDir here(d);
         try {
             io::run_job(io::load_job((d / "job.toml").string(), sets));
         } catch (const Error& e) {
@@ -51,7 +55,10 @@ std::string good_json(const Dir& t) {
     t.put("job.toml", kJob);
     t.put("m.matlib", "srm soil 0.3\n");
     t.put("s.obj", "v 0 0 1\nv 0 0 0\nusemtl soil\nplane -2 -1\n");
-    io::run_job(io::load_job((t.d / "job.toml").string(), {"output.json=\"r.json\""}));
+    {
+        const InDir here(t.d);
+        io::run_job(io::load_job((t.d / "job.toml").string(), {"output.json=\"r.json\""}));
+    }
     return read_file((t.d / "r.json").string());
 }
 /// Temporary files the JSON writer left in t.

@@ -27,8 +27,9 @@ from ._ararat import (  # noqa: F401
 )
 from .scenes import write_discs  # noqa: F401
 from .sweeps import plot_sweep, principal_plane  # noqa: F401
+from . import librat  # noqa: F401  (librat camera/light files and options -> jobs)
 
 __all__ = [
     "__version__", "Error", "Job", "SpectrumSpec", "load_job", "parse_job", "render",
-    "uniform_stream", "write_discs", "principal_plane", "plot_sweep",
+    "uniform_stream", "write_discs", "principal_plane", "plot_sweep", "librat",
 ]

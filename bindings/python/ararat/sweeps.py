@@ -8,7 +8,7 @@ from ._ararat import render
 
 def principal_plane(job, signed_view_zenith_deg, threads=0):
     """BRF along the principal plane: one render with views at |theta| on the sun's side
-    (positive = hot-spot side, DESIGN §5) and on the opposite side (negative).
+    (positive = hot-spot side, docs/physics.md) and on the opposite side (negative).
 
     Returns a dict: view_zenith_deg (signed, as given), bands_nm, brf and stderr (views x bands),
     single_collided, single_uncollided, multiple, and the raw result under 'result'.

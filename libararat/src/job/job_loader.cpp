@@ -1,8 +1,9 @@
-// Job files (FORMATS.md §3) through toml++: every key checked against the schema, with
+// Job files (docs/job.md) through toml++: every key checked against the schema, with
 // positions for every message ("job.toml:12: ...").
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -22,7 +23,7 @@ namespace {
 
 const std::map<std::string, std::set<std::string>>& schema() {
     static const std::map<std::string, std::set<std::string>> s{
-        {"scene", {"objects", "materials", "periodic", "tile"}},
+        {"scene", {"objects", "materials", "periodic", "tile", "ground_materials"}},
         {"spectral", {"bands_nm", "rsr"}},
         {"sun", {"zenith_deg", "azimuth_deg", "irradiance", "half_angle_deg"}},
         {"sky", {"radiance"}},
@@ -150,11 +151,22 @@ public:
             set(n->value<double>().value(), *n);
         }
     }
+    /// An integer; a float with an integral value (1e5, 2.0) is accepted as that integer.
     template <class F>
     void integer(const char* table, const char* key, F&& set) const {
         if (const toml::node* n = get(table, key)) {
-            if (!n->is_integer()) throw w_.at(*n, name(table, key) + " must be an integer");
-            set(n->value<std::int64_t>().value(), *n);
+            if (n->is_integer()) {
+                set(n->value<std::int64_t>().value(), *n);
+                return;
+            }
+            if (n->is_floating_point()) {
+                const double v = n->value<double>().value();
+                if (std::isfinite(v) && v == std::floor(v) && std::abs(v) <= 9.2e18) {
+                    set(std::int64_t(v), *n);
+                    return;
+                }
+            }
+            throw w_.at(*n, name(table, key) + " must be an integer");
         }
     }
     void boolean(const char* table, const char* key, bool& out) const {
@@ -197,11 +209,14 @@ public:
         if (o) out = *o;
     }
     /// A path relative to the job file's folder; must exist when must_exist.
+    /// Relative paths written in the job file are read from the job file's folder; relative
+    /// paths given on the command line (--set) from the current folder, like -o.
     std::string path(const toml::node& n, const std::string& what, bool must_exist) const {
         if (!n.is_string()) throw w_.at(n, what + " must be a file name (string)");
         fs::path p(n.value<std::string>().value());
         if (p.empty()) throw w_.at(n, what + " is empty");
-        if (p.is_relative()) p = base_ / p;
+        const bool from_command_line = w_.overrides.count(what) > 0;
+        if (p.is_relative()) p = from_command_line ? fs::absolute(p) : base_ / p;
         if (must_exist && !fs::exists(p)) throw w_.at(n, what + ": file not found: " + p.string());
         return p.lexically_normal().string();
     }
@@ -224,6 +239,35 @@ public:
     fs::path base_;
 };
 
+/// Keys that are valid but that the chosen sensor (or scene set-up) does not use: a warning
+/// each, so that a run never silently ignores what the user wrote.
+void warn_unused_keys(const Reader& r, const Where& w, JobSpec& j) {
+    const std::string& type = j.sensor.type;
+    auto unused = [&](const char* table, const char* key, const std::string& why) {
+        if (const toml::node* n = r.get(table, key))
+            j.warnings.push_back(w.at(*n, r.name(table, key) + " is not used " + why + " (ignored)").what());
+    };
+    const std::string by = "by a " + type + " sensor";
+    if (type != "perspective") {
+        for (const char* k : {"position", "look_at", "fov_deg", "samples_per_pixel"}) unused("sensor", k, by);
+    }
+    if (type != "brf") {
+        unused("sensor", "view_zenith_deg", by);
+        unused("sensor", "view_azimuth_deg", by);
+        unused("sampling", "target_rel_error", by + " (only brf sensors sample adaptively)");
+        unused("sampling", "max_rays_per_view", by);
+    }
+    if (type == "perspective") {
+        unused("sensor", "target", by);
+        unused("sensor", "reference_z", by);
+        unused("sampling", "rays_per_view", by + " (it traces pixels x samples_per_pixel camera paths)");
+    }
+    if (type == "albedo") unused("sensor", "pixels", by);
+    if (type == "brf" && j.output.image.empty())
+        unused("sensor", "pixels", "without output.image (the size of the per-view BRF maps)");
+    if (!j.scene.periodic) unused("scene", "tile", "by a scene that is not periodic (scene.periodic = false)");
+}
+
 JobSpec read(const toml::table& root, const Where& w, const fs::path& base) {
     Reader r(root, w, base);
     r.check_schema();
@@ -241,6 +285,15 @@ JobSpec read(const toml::table& root, const Where& w, const fs::path& base) {
         }
     }
     r.boolean("scene", "periodic", j.scene.periodic);
+    if (const toml::node* g = r.get("scene", "ground_materials")) {
+        auto add = [&](const toml::node& e) {
+            if (!e.is_string() || e.value<std::string>()->empty())
+                throw w.at(e, "scene.ground_materials must be a material name or a list of names");
+            j.scene.ground_materials.push_back(e.value<std::string>().value());
+        };
+        if (g->is_array()) for (auto&& e : *g->as_array()) add(e);
+        else add(*g);
+    }
     r.fixed("scene", "tile", j.scene.tile);
     if (j.scene.tile) {
         const auto& t = *j.scene.tile;
@@ -318,7 +371,7 @@ JobSpec read(const toml::table& root, const Where& w, const fs::path& base) {
     // [sampling]
     r.integer("sampling", "rays_per_view", [&](std::int64_t v, const toml::node& n) {
         if (v < 1) throw w.at(n, "sampling.rays_per_view must be >= 1 (got " + std::to_string(v) + ")");
-        if (v > (std::int64_t(1) << 32)) throw w.at(n, "sampling.rays_per_view must be below 2^32");
+        if (v > (std::int64_t(1) << 32)) throw w.at(n, "sampling.rays_per_view must be at most 2^32 = 4294967296");
         j.sampling.rays_per_view = v;
     });
     r.integer("sampling", "max_order", [&](std::int64_t v, const toml::node& n) {
@@ -356,6 +409,8 @@ JobSpec read(const toml::table& root, const Where& w, const fs::path& base) {
         if (ext != ".exr" && ext != ".tif" && ext != ".tiff")
             throw w.at(*n, "output.image must end in .exr, .tif or .tiff (multi-band float images)");
     }
+    warn_unused_keys(r, w, j);
+    validate_job(j);
     return j;
 }
 
@@ -366,7 +421,15 @@ JobSpec parse_job(const std::string& toml_text, const std::string& path, const s
     try {
         root = toml::parse(toml_text, path);
     } catch (const toml::parse_error& e) {
-        throw JobError(path, int(e.source().begin.line), std::string(e.description()));
+        // a scene or librat camera file given instead of a job: say so
+        const std::string ext = fs::path(path).extension().string();
+        std::string hint;
+        if (ext == ".obj" || ext == ".matlib")
+            hint = " (this looks like a scene file: `ararat render` takes a job file (TOML) that names the scene "
+                   "in [scene] objects; see docs/job.md)";
+        else if (toml_text.find("camera") != std::string::npos && toml_text.find('{') != std::string::npos)
+            hint = " (a librat camera or light file? convert it with scripts/librat2job; see docs/librat.md)";
+        throw JobError(path, int(e.source().begin.line), std::string(e.description()) + hint);
     }
     Where w{path, {}};
     for (const auto& ov : overrides) {
@@ -380,6 +443,8 @@ JobSpec parse_job(const std::string& toml_text, const std::string& path, const s
 }
 
 JobSpec load_job(const std::string& path, const std::vector<std::string>& overrides) {
+    std::error_code ec;
+    if (fs::is_directory(path, ec)) throw IoError(path, 0, "is a folder, not a job file (TOML)");
     std::ifstream in(path, std::ios::binary);
     if (!in) throw IoError(path, 0, "cannot open job file");
     std::ostringstream ss;
@@ -387,29 +452,75 @@ JobSpec load_job(const std::string& path, const std::vector<std::string>& overri
     return parse_job(ss.str(), path, overrides);
 }
 
+/// Every constraint a job must meet to run, whether it was read from a file (the loader calls
+/// this last, after its own positioned checks) or built in code (Python, tests).
 void validate_job(const JobSpec& j) {
     const std::string w = j.source.empty() ? "<job>" : j.source;
     auto fail = [&](const std::string& m) { throw JobError(w, 0, m); };
+    auto finite = [](double v) { return std::isfinite(v); };
+    auto rect_ok = [&](const std::array<double, 4>& t) {
+        return finite(t[0]) && finite(t[1]) && finite(t[2]) && finite(t[3]) && t[2] > t[0] && t[3] > t[1];
+    };
     if (j.scene.objects.empty()) fail("scene.objects is required");
-    if (j.spectral.bands_nm.empty() && j.spectral.rsr.empty()) fail("spectral.bands_nm is empty");
+    if (j.scene.tile && !rect_ok(*j.scene.tile))
+        fail("scene.tile must be [xmin, ymin, xmax, ymax] with xmax > xmin and ymax > ymin");
+    for (const auto& g : j.scene.ground_materials)
+        if (g.empty()) fail("scene.ground_materials: empty material name");
+    if (j.spectral.bands_nm.empty() && j.spectral.rsr.empty())
+        fail("[spectral] needs bands_nm (impulse bands) or rsr (a response file)");
+    if (!j.spectral.bands_nm.empty() && !j.spectral.rsr.empty())
+        fail("give either spectral.bands_nm or spectral.rsr, not both");
     if (j.spectral.bands_nm.size() > kMaxBands) fail("at most " + std::to_string(kMaxBands) + " bands per run");
     for (double b : j.spectral.bands_nm)
-        if (!(b > 0)) fail("spectral.bands_nm: wavelengths must be > 0 nm");
-    if (!(j.sun.zenith_deg >= 0 && j.sun.zenith_deg < 90)) fail("sun.zenith_deg must be in [0, 90)");
-    if (!(j.sun.half_angle_deg >= 0 && j.sun.half_angle_deg <= 10)) fail("sun.half_angle_deg must be in [0, 10]");
-    if (j.sun.irradiance.file.empty() && !(j.sun.irradiance.value >= 0)) fail("sun.irradiance must be >= 0");
-    if (j.sky.radiance.file.empty() && !(j.sky.radiance.value >= 0)) fail("sky.radiance must be >= 0");
+        if (!(b > 0 && finite(b))) fail("spectral.bands_nm: wavelengths must be finite and > 0 nm");
+    if (!(j.sun.zenith_deg >= 0 && j.sun.zenith_deg < 90)) fail("sun.zenith_deg must be in [0, 90) degrees");
+    if (!finite(j.sun.azimuth_deg)) fail("sun.azimuth_deg must be finite");
+    if (!(j.sun.half_angle_deg >= 0 && j.sun.half_angle_deg <= 10))
+        fail("sun.half_angle_deg must be in [0, 10] degrees (the solar disc is 0.2665)");
+    if (j.sun.irradiance.file.empty() && !(j.sun.irradiance.value >= 0 && finite(j.sun.irradiance.value)))
+        fail("sun.irradiance must be a finite number >= 0 or a spectrum file");
+    if (j.sky.radiance.file.empty() && !(j.sky.radiance.value >= 0 && finite(j.sky.radiance.value)))
+        fail("sky.radiance must be a finite number >= 0 or a file");
     if (j.sensor.type != "brf" && j.sensor.type != "perspective" && j.sensor.type != "albedo")
-        fail("sensor.type must be brf, perspective or albedo");
-    if (j.sensor.view_zenith_deg.empty() || j.sensor.view_azimuth_deg.empty()) fail("sensor view lists are empty");
+        fail("sensor.type must be brf, perspective or albedo (got '" + j.sensor.type + "')");
+    if (j.sensor.view_zenith_deg.empty()) fail("sensor.view_zenith_deg is empty");
+    if (j.sensor.view_azimuth_deg.empty()) fail("sensor.view_azimuth_deg is empty");
     for (double v : j.sensor.view_zenith_deg)
-        if (!(v >= 0 && v < 90)) fail("sensor.view_zenith_deg: zeniths must be in [0, 90)");
-    if (j.sampling.rays_per_view < 1) fail("sampling.rays_per_view must be >= 1");
+        if (!(v >= 0 && v < 90)) fail("sensor.view_zenith_deg: zeniths must be in [0, 90) degrees");
+    for (double v : j.sensor.view_azimuth_deg)
+        if (!finite(v)) fail("sensor.view_azimuth_deg: azimuths must be finite");
+    if (j.sensor.target && !rect_ok(*j.sensor.target))
+        fail("sensor.target must be [xmin, ymin, xmax, ymax] with positive size");
+    if (j.sensor.reference_z && !finite(*j.sensor.reference_z)) fail("sensor.reference_z must be finite");
+    for (int a = 0; a < 3; ++a)
+        if (!finite(j.sensor.position[std::size_t(a)]) || !finite(j.sensor.look_at[std::size_t(a)]))
+            fail("sensor.position and sensor.look_at must be finite");
+    if (!(j.sensor.fov_deg > 0 && j.sensor.fov_deg < 180)) fail("sensor.fov_deg must be in (0, 180) degrees");
+    if (j.sensor.pixels[0] < 1 || j.sensor.pixels[1] < 1 || double(j.sensor.pixels[0]) * j.sensor.pixels[1] > 1e8)
+        fail("sensor.pixels must be [width, height], positive integers with width x height <= 10^8");
+    if (j.sensor.samples_per_pixel < 1 || j.sensor.samples_per_pixel > (std::int64_t(1) << 32))
+        fail("sensor.samples_per_pixel must be in [1, 2^32]");
+    if (j.sampling.rays_per_view < 1 || j.sampling.rays_per_view > (std::int64_t(1) << 32))
+        fail("sampling.rays_per_view must be in [1, 2^32] (got " + std::to_string(j.sampling.rays_per_view) + ")");
+    if (j.sampling.max_order < 0 || j.sampling.max_order > 10000)
+        fail("sampling.max_order must be in [0, 10000] (0 = unlimited)");
     if (j.sampling.branching < 1 || j.sampling.branching > 64) fail("sampling.branching must be in [1, 64]");
-    if (j.sampling.max_order < 0) fail("sampling.max_order must be >= 0");
-    if (j.sampling.branching > 1 && j.sampling.max_order == 0) fail("sampling.branching > 1 needs a finite max_order");
-    if (j.sensor.samples_per_pixel < 1) fail("sensor.samples_per_pixel must be >= 1");
-    if (j.sensor.pixels[0] < 1 || j.sensor.pixels[1] < 1) fail("sensor.pixels must be positive");
+    if (j.sampling.branching > 1 && j.sampling.max_order == 0)
+        fail("sampling.branching > 1 needs a finite sampling.max_order (the ray tree grows as m^order)");
+    if (!(j.sampling.target_rel_error >= 0 && j.sampling.target_rel_error < 1))
+        fail("sampling.target_rel_error must be in [0, 1)");
+    // adaptive rounds index samples per view up to max_rays_per_view (default 64 x rays_per_view)
+    if (j.sampling.max_rays_per_view < 0 || j.sampling.max_rays_per_view > (std::int64_t(1) << 40))
+        fail("sampling.max_rays_per_view must be in [0, 2^40] (0 = 64 x rays_per_view)");
+    if (j.sampling.orders_tallied < 0 || j.sampling.orders_tallied > 32)
+        fail("sampling.orders_tallied must be in [0, 32]");
+    if (!j.output.image.empty()) {
+        std::string ext = fs::path(j.output.image).extension().string();
+        for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+        if (ext != ".exr" && ext != ".tif" && ext != ".tiff")
+            fail("output.image must end in .exr, .tif or .tiff (multi-band float images)");
+        if (j.sensor.type == "albedo") fail("output.image: the albedo sensor makes no image (use brf or perspective)");
+    }
 }
 
 std::string job_to_json(const JobSpec& j) {
@@ -418,6 +529,7 @@ std::string job_to_json(const JobSpec& j) {
     json o;
     o["scene"] = {{"objects", j.scene.objects}, {"materials", j.scene.materials}, {"periodic", j.scene.periodic}};
     if (j.scene.tile) o["scene"]["tile"] = *j.scene.tile;
+    if (!j.scene.ground_materials.empty()) o["scene"]["ground_materials"] = j.scene.ground_materials;
     if (!j.spectral.rsr.empty()) o["spectral"] = {{"rsr", j.spectral.rsr}};
     else o["spectral"] = {{"bands_nm", j.spectral.bands_nm}};
     o["sun"] = {{"zenith_deg", j.sun.zenith_deg}, {"azimuth_deg", j.sun.azimuth_deg},

@@ -1,4 +1,4 @@
-// Results JSON (FORMATS.md §4): every estimate field has a matching standard error field.
+// Results JSON (docs/results.md): every estimate field has a matching standard error field.
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -20,42 +20,80 @@ json finite_or_null(const std::vector<double>& v) {
 }
 }  // namespace
 
+namespace {
+/// The tallies of one estimate, each with its standard error: `brf` (or `radiance`), the
+/// components that sum to it, and the by-order split.
+void put_components(json& j, const ViewResult& v, const char* total_key, const char* total_se_key) {
+    j[total_key] = finite_or_null(v.brf.value);
+    j[total_se_key] = finite_or_null(v.brf.stderr);
+    j["unscattered"] = finite_or_null(v.unscattered.value);
+    j["unscattered_stderr"] = finite_or_null(v.unscattered.stderr);
+    j["single_uncollided"] = finite_or_null(v.single_uncollided.value);
+    j["single_uncollided_stderr"] = finite_or_null(v.single_uncollided.stderr);
+    j["single_collided"] = finite_or_null(v.single_collided.value);
+    j["single_collided_stderr"] = finite_or_null(v.single_collided.stderr);
+    j["multiple"] = finite_or_null(v.multiple.value);
+    j["multiple_stderr"] = finite_or_null(v.multiple.stderr);
+    json bo = json::array(), bs = json::array();
+    for (const auto& e : v.by_order) {
+        bo.push_back(finite_or_null(e.value));
+        bs.push_back(finite_or_null(e.stderr));
+    }
+    j["by_order"] = bo;
+    j["by_order_stderr"] = bs;
+}
+}  // namespace
+
 std::string results_to_json(const RunResult& r) {
     json o;
     o["ararat_version"] = r.version;
+    const Provenance& p = r.provenance;
+    o["provenance"] = {{"version", p.version},       {"commit", p.commit},   {"date_utc", p.date_utc},
+                       {"host", p.host},             {"command_line", p.command_line},
+                       {"seed", p.seed},             {"threads", p.threads}};
     o["job"] = json::parse(r.job_json);
     o["sensor"] = r.sensor;
+    o["quantity"] = r.quantity;
+    const bool radiance = r.sensor == "perspective";
+    o["units"] = {{"wavelength", "nm"},
+                  {"angles", "degrees"},
+                  {"lengths", "scene units (metres)"},
+                  {"brf", "1 (reflectance factor)"},
+                  {"albedo", "1"},
+                  {"radiance", "units of sun.irradiance (or sky.radiance x pi) per steradian"},
+                  {"e_total", "units of sun.irradiance"}};
     o["bands_nm"] = r.bands_nm;
     o["band_names"] = r.band_names;
-    const bool radiance = r.sensor == "perspective";
+    o["e_total"] = finite_or_null(r.e_total);
+    const ResolvedGeometry& g = r.geometry;
+    o["geometry"] = {{"periodic", g.periodic}, {"tile", g.tile}, {"reference_z", g.reference_z},
+                     {"ground", g.ground}};
+    if (!radiance) o["geometry"]["target"] = g.target;
     json views = json::array();
     for (const auto& v : r.views) {
         json j;
         j["zenith_deg"] = v.zenith_deg;
         j["azimuth_deg"] = v.azimuth_deg;
         j["rays"] = v.rays;
-        j[radiance ? "radiance" : "brf"] = finite_or_null(v.brf.value);
-        j["stderr"] = finite_or_null(v.brf.stderr);
-        j["single_uncollided"] = finite_or_null(v.single_uncollided.value);
-        j["single_uncollided_stderr"] = finite_or_null(v.single_uncollided.stderr);
-        j["single_collided"] = finite_or_null(v.single_collided.value);
-        j["single_collided_stderr"] = finite_or_null(v.single_collided.stderr);
-        j["multiple"] = finite_or_null(v.multiple.value);
-        j["multiple_stderr"] = finite_or_null(v.multiple.stderr);
-        json bo = json::array(), bs = json::array();
-        for (const auto& e : v.by_order) {
-            bo.push_back(finite_or_null(e.value));
-            bs.push_back(finite_or_null(e.stderr));
-        }
-        j["by_order"] = bo;
-        j["by_order_stderr"] = bs;
+        put_components(j, v, radiance ? "radiance" : "brf", "stderr");
         if (!v.image.empty()) j["image"] = v.image;
         views.push_back(j);
     }
     o["views"] = views;
-    if (r.albedo) o["albedo"] = {{"value", finite_or_null(r.albedo->value)}, {"stderr", finite_or_null(r.albedo->stderr)}};
+    if (r.albedo) {
+        // the albedo sensor: value/stderr and the same decomposition as a view
+        json a;
+        a["value"] = finite_or_null(r.albedo->value);
+        a["stderr"] = finite_or_null(r.albedo->stderr);
+        if (!r.views.empty()) {
+            put_components(a, r.views.front(), "albedo", "albedo_stderr");
+            a["rays"] = r.views.front().rays;
+        }
+        o["albedo"] = a;
+    }
     o["stats"] = {{"rays_traced", r.stats.rays_traced},     {"shadow_rays", r.stats.shadow_rays},
                   {"camera_paths", r.stats.camera_paths},   {"depth_limited_paths", r.stats.depth_limited},
+                  {"transparent_limited_rays", r.stats.transparent_limited},
                   {"seconds", r.stats.seconds},             {"build_seconds", r.stats.build_seconds},
                   {"trace_seconds", r.stats.trace_seconds}, {"trace_cpu_seconds", r.stats.trace_cpu_seconds},
                   {"threads", r.stats.threads},             {"scene_primitives", r.stats.scene_primitives},

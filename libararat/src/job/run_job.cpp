@@ -1,4 +1,10 @@
 // run_job: job -> scene -> materials, bands, illumination, sensor -> render -> results.
+#if __has_include("ararat_git_commit.h")
+#include "ararat_git_commit.h"  // generated at build time (cmake/git_commit.cmake)
+#endif
+#ifndef ARARAT_GIT_COMMIT
+#define ARARAT_GIT_COMMIT ""
+#endif
 #include <tbb/global_control.h>
 #include <tbb/task_arena.h>
 
@@ -7,6 +13,7 @@
 #include <chrono>
 #include <ctime>
 #include <cstdio>
+#include <unistd.h>
 #include <cmath>
 #include <filesystem>
 #include <set>
@@ -33,7 +40,31 @@ Tabulated spectrum(const SpectrumSpec& s) {
 
 /// Materials of the scene, in the scene's index order. Used materials must be defined and
 /// supported; unused ones become black placeholders.
-MaterialTable make_materials(const SceneDescription& d, const WavebandSet& bands) {
+/// The wavelength range a band samples: its centre (impulse) or its RSR support.
+std::pair<double, double> band_range(const Waveband& b) {
+    if (b.is_impulse()) return {b.centre_nm, b.centre_nm};
+    return {b.rsr.x.front(), b.rsr.x.back()};
+}
+
+/// A warning when a band reaches outside a tabulated spectrum (its end values are used there).
+void check_spectrum_range(const Tabulated& f, const std::string& what, const WavebandSet& bands,
+                          std::vector<std::string>& warnings) {
+    if (f.x.size() < 2) return;  // a constant
+    for (const auto& b : bands.bands) {
+        const auto [lo, hi] = band_range(b);
+        if (lo < f.x.front() - 1e-9 || hi > f.x.back() + 1e-9) {
+            char buf[256];
+            std::snprintf(buf, sizeof buf, "%s: band '%s' (%g-%g nm) reaches outside its spectrum (%g-%g nm); "
+                          "the value at the nearest end is used there", what.c_str(), b.name.c_str(), lo, hi,
+                          f.x.front(), f.x.back());
+            warnings.push_back(buf);
+        }
+    }
+}
+
+MaterialTable make_materials(const SceneDescription& d, const WavebandSet& bands,
+                             const std::vector<std::string>& ground_materials, const std::string& job_source,
+                             std::vector<std::string>& warnings) {
     const std::vector<char> used = materials_used_by_primitives(d);
     MaterialTable table(bands);
     for (std::uint32_t i = 0; i < d.materials.size(); ++i) {
@@ -50,6 +81,10 @@ MaterialTable make_materials(const SceneDescription& d, const WavebandSet& bands
         switch (m.kind) {
             case MaterialDesc::Kind::srm:
                 table.add_lambertian(m.name, m.reflectance, m.transmittance, m.p_transmit, where);
+                check_spectrum_range(m.reflectance, where + ": material '" + m.name + "'", bands, warnings);
+                if (!m.transmittance.x.empty())
+                    check_spectrum_range(m.transmittance, where + ": material '" + m.name + "' (transmittance)",
+                                         bands, warnings);
                 break;
             case MaterialDesc::Kind::transparent: table.add_transparent(m.name); break;
             case MaterialDesc::Kind::mix: {
@@ -79,6 +114,11 @@ MaterialTable make_materials(const SceneDescription& d, const WavebandSet& bands
                     t.x.push_back(x), t.y.push_back(tv);
                 }
                 table.add_lambertian(m.name, r, t, -1, where);
+                for (std::size_t c = 0; c < m.components.size(); ++c)
+                    check_spectrum_range(d.materials[m.components[c]].reflectance,
+                                         where + ": material '" + m.name + "' (component '" +
+                                             d.materials[m.components[c]].name + "')",
+                                         bands, warnings);
                 break;
             }
             default:
@@ -86,6 +126,21 @@ MaterialTable make_materials(const SceneDescription& d, const WavebandSet& bands
                                              "': rpv, vpd, matmap and bump materials are parsed but not yet "
                                              "rendered (they come with the reflectance-models work)");
         }
+    }
+    // `ground` in a matlib and scene.ground_materials: surfaces of these materials are ground
+    for (std::uint32_t i = 0; i < d.materials.size(); ++i)
+        if (d.materials[i].ground) table.set_ground(i, true);
+    for (const auto& g : ground_materials) {
+        std::uint32_t found = kNone;
+        for (std::uint32_t i = 0; i < d.materials.size(); ++i)
+            if (d.materials[i].name == g) found = i;
+        if (found == kNone) {
+            std::string names;
+            for (const auto& m : d.materials) names += (names.empty() ? "" : ", ") + m.name;
+            throw JobError(job_source, 0, "scene.ground_materials: no material '" + g + "' in the scene (it has: " +
+                                              names + ")");
+        }
+        table.set_ground(found, true);
     }
     return table;
 }
@@ -105,10 +160,11 @@ ViewResult view_result(const TallyStats& s, double zen, double az) {
     v.azimuth_deg = az;
     v.rays = s.samples();
     v.brf = estimate(s, &TallyStats::total);
+    v.unscattered = estimate(s, &TallyStats::unscattered);
     v.single_uncollided = estimate(s, &TallyStats::uncollided);
     v.single_collided = estimate(s, &TallyStats::collided);
     v.multiple = estimate(s, &TallyStats::multiple);
-    for (int k = 0; k < s.orders(); ++k) {
+    for (int k = 1; k <= s.orders(); ++k) {
         Estimate e;
         for (std::size_t b = 0; b < s.bands(); ++b) {
             e.value.push_back(s.order(k, b).mean);
@@ -167,6 +223,7 @@ void render(const G& geom, const JobSpec& job, const MaterialTable& mats, const 
     const ParallelFor pfor = tbb_parallel_for;
     RenderCounts counts;
     const std::uint64_t seed = job.sampling.seed;
+    res.e_total = spec.e_total();
     if (job.sensor.type == "brf") {
         const auto views = view_grid(job.sensor.view_zenith_deg, job.sensor.view_azimuth_deg);
         const std::uint64_t n = std::uint64_t(job.sampling.rays_per_view);
@@ -247,7 +304,40 @@ void render(const G& geom, const JobSpec& job, const MaterialTable& mats, const 
     res.stats.rays_traced = counts.counters.rays;
     res.stats.shadow_rays = counts.counters.shadow_rays;
     res.stats.depth_limited = counts.counters.depth_limited;
+    res.stats.transparent_limited = counts.counters.transparent_limited;
     res.stats.camera_paths = counts.samples;
+}
+
+}  // namespace
+
+namespace {
+
+bool used_material(const SceneDescription& d, const std::string& name) {
+    const std::vector<char> used = materials_used_by_primitives(d);
+    for (std::uint32_t i = 0; i < d.materials.size(); ++i)
+        if (d.materials[i].name == name) return used[i] != 0;
+    return false;
+}
+
+std::string utc_now_iso() {
+    const std::time_t t = std::time(nullptr);
+    std::tm tm{};
+    gmtime_r(&t, &tm);
+    char buf[32];
+    std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+    return buf;
+}
+
+std::string host_name() {
+    char buf[256] = {};
+    if (gethostname(buf, sizeof buf - 1) != 0) return "";
+    return buf;
+}
+
+std::string fmt_rect(const std::array<double, 4>& r) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "[%g, %g, %g, %g]", r[0], r[1], r[2], r[3]);
+    return buf;
 }
 
 }  // namespace
@@ -257,10 +347,15 @@ RunResult run_job(const JobSpec& job, const RunOptions& opt) {
     const auto t0 = std::chrono::steady_clock::now();
     RunResult res;
     res.version = kVersion;
+    res.provenance.version = kVersion;
+    res.provenance.commit = ARARAT_GIT_COMMIT;
+    res.provenance.date_utc = utc_now_iso();
+    res.provenance.host = host_name();
+    res.provenance.command_line = opt.command_line;
+    res.provenance.seed = job.sampling.seed;
     res.job_json = job_to_json(job);
     res.sensor = job.sensor.type;
-    if (job.sensor.type == "albedo" && !job.output.image.empty())
-        throw JobError(job.source, 0, "output.image: the albedo sensor makes no image (use brf or perspective)");
+    for (const auto& w : job.warnings) res.warnings.push_back(w);
 #if !ARARAT_HAVE_IMAGE
     if (!job.output.image.empty())  // before the render, not after it
         throw JobError(job.source, 0, "output.image needs the OpenImageIO adapter (build with ARARAT_WITH_HEAVY)");
@@ -275,33 +370,46 @@ RunResult run_job(const JobSpec& job, const RunOptions& opt) {
     }
     const Sun sun = Sun::from_angles(job.sun.zenith_deg, job.sun.azimuth_deg, job.sun.half_angle_deg,
                                      spectrum(job.sun.irradiance));
+    if (!job.sun.irradiance.file.empty())
+        check_spectrum_range(sun.irradiance, job.sun.irradiance.file + ": sun.irradiance", bands, res.warnings);
     IsotropicSky sky;
     std::optional<SkyMap> sky_map;
     if (!job.sky.radiance.file.empty() && is_image_file(job.sky.radiance.file)) {
         sky_map.emplace(load_sky_map(job.sky.radiance.file, bands.size()));
     } else {
         sky.radiance = spectrum(job.sky.radiance);
+        if (!job.sky.radiance.file.empty())
+            check_spectrum_range(sky.radiance, job.sky.radiance.file + ": sky.radiance", bands, res.warnings);
     }
     const SkyMap* map = sky_map && sky_map->enabled() ? &*sky_map : nullptr;
     if (!sun.enabled() && !sky.enabled() && !map)
         throw JobError(job.source, 0, "no light: sun.irradiance and sky.radiance are both zero");
+    const bool sky_on = sky.enabled() || map;
+    res.quantity = job.sensor.type == "perspective" ? "radiance"
+                   : job.sensor.type == "albedo"    ? "albedo"
+                   : sky_on                         ? "hdrf"
+                                                    : "brf";
 
     // 2. Scene and materials.
     ReadOptions ro;
     ro.material_libraries = job.scene.materials;
     const SceneDescription d = read_scene(job.scene.objects, ro);
     for (const auto& w : d.warnings) res.warnings.push_back(w);
-    const MaterialTable mats = make_materials(d, bands);
+    const MaterialTable mats = make_materials(d, bands, job.scene.ground_materials, job.source, res.warnings);
     std::optional<tbb::global_control> limit;
     const int threads = opt.dump_rays_dir.empty() ? opt.threads : 1;
     if (threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
     res.stats.threads = threads > 0 ? threads : int(tbb::this_task_arena::max_concurrency());
+    res.provenance.threads = res.stats.threads;
     const auto tb = std::chrono::steady_clock::now();
     const SceneAdapter geom(d);
     res.stats.build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tb).count();
     res.stats.scene_primitives = geom.instanced_primitives();
     res.stats.stored_primitives = geom.stored_primitives();
     res.stats.memory_bytes = geom.memory_bytes();
+    if (res.stats.scene_primitives == 0 && geom.geometry().planes().empty())
+        throw JobError(job.scene.objects, 0, "the scene has no geometry (no primitive is rendered: are they all "
+                                             "inside #define groups that nothing clones?)");
 
     // 3. Tile, reference plane and target (in the re-centred frame of the geometry).
     const Vec3d off = geom.offset();
@@ -309,20 +417,65 @@ RunResult run_job(const JobSpec& job, const RunOptions& opt) {
     double z_lo = fb.empty() ? 0.0 : double(fb.lo.z) + off.z, z_hi = fb.empty() ? 0.0 : double(fb.hi.z) + off.z;
     std::optional<double> ground_z = geom.horizontal_ground_z();
     if (ground_z) { z_lo = std::min(z_lo, *ground_z); z_hi = std::max(z_hi, *ground_z); if (fb.empty()) z_lo = z_hi = *ground_z; }
-    std::array<double, 4> xy;
+    const std::array<double, 4> bounds_xy{double(fb.lo.x) + off.x, double(fb.lo.y) + off.y, double(fb.hi.x) + off.x,
+                                          double(fb.hi.y) + off.y};
+    const bool perspective = job.sensor.type == "perspective";
+    std::array<double, 4> xy{};
     if (job.scene.tile) xy = *job.scene.tile;
-    else if (!fb.empty()) xy = {double(fb.lo.x) + off.x, double(fb.lo.y) + off.y, double(fb.hi.x) + off.x, double(fb.hi.y) + off.y};
+    else if (!fb.empty()) xy = bounds_xy;
     else if (job.sensor.target) xy = *job.sensor.target;
-    else throw JobError(job.source, 0, "the scene has no finite geometry: give sensor.target (and scene.tile if periodic)");
-    if (job.scene.periodic && !(xy[2] > xy[0] && xy[3] > xy[1]))
-        throw JobError(job.source, 0, "periodic scene: the tile has zero width; give scene.tile");
-    if (job.scene.periodic && geom.has_tilted_plane())
-        throw JobError(job.source, 0, "periodic scene with a non-horizontal infinite plane: it cannot tile");
+    else if (!perspective)
+        throw JobError(job.source, 0, "the scene has no finite geometry: give sensor.target (and scene.tile if periodic)");
+    if (job.scene.periodic) {
+        if (fb.empty() && !job.scene.tile)
+            throw JobError(job.source, 0, "periodic scene without finite geometry: give scene.tile");
+        if (!(xy[2] > xy[0] && xy[3] > xy[1]))
+            throw JobError(job.source, 0, "periodic scene: the tile has zero width; give scene.tile");
+        if (geom.has_tilted_plane())
+            throw JobError(job.source, 0, "periodic scene with a non-horizontal infinite plane: it cannot tile");
+        if (!job.scene.tile)
+            res.warnings.push_back(job.source + ": periodic scene without scene.tile: the scene's xy bounds " +
+                                   fmt_rect(xy) + " are used as the tile (give scene.tile to repeat another area)");
+        if (!fb.empty()) {
+            const double wx = xy[2] - xy[0], wy = xy[3] - xy[1];
+            // Geometry is looked up in the tile and its 8 neighbours only: anything farther out
+            // than one tile width would be lost from the repetition.
+            if (bounds_xy[0] < xy[0] - wx || bounds_xy[2] > xy[2] + wx || bounds_xy[1] < xy[1] - wy ||
+                bounds_xy[3] > xy[3] + wy)
+                throw JobError(job.source, 0, "scene.tile " + fmt_rect(xy) + ": the scene's geometry spans " +
+                                                  fmt_rect(bounds_xy) + " (" + job.scene.objects +
+                                                  "), more than one tile width beyond the tile; its copies "
+                                                  "would be lost. Enlarge the tile or move the geometry into it");
+            // The scene's own footprint wider than the tile: the copies interpenetrate.
+            const double ex = bounds_xy[2] - bounds_xy[0], ey = bounds_xy[3] - bounds_xy[1];
+            const double tol = 0.05;  // leaves overhanging by a few per cent are normal
+            if (ex > wx * (1 + tol) || ey > wy * (1 + tol)) {
+                char buf[160];
+                std::snprintf(buf, sizeof buf, "%g x %g", ex, ey);
+                res.warnings.push_back(job.source + ": scene.tile " + fmt_rect(xy) + " is smaller than the scene's "
+                                       "footprint (" + std::string(buf) + " m, bounds " + fmt_rect(bounds_xy) +
+                                       "): neighbouring copies of the scene overlap");
+            }
+        }
+    }
     TargetArea target;
     const auto tg = job.sensor.target ? *job.sensor.target : xy;
     target.x0 = tg[0] - off.x, target.y0 = tg[1] - off.y, target.x1 = tg[2] - off.x, target.y1 = tg[3] - off.y;
-    target.z_ref = (job.sensor.reference_z ? *job.sensor.reference_z : (ground_z ? *ground_z : z_lo)) - off.z;
+    const double ref_z = job.sensor.reference_z ? *job.sensor.reference_z : (ground_z ? *ground_z : z_lo);
+    target.z_ref = ref_z - off.z;
     target.z_start = std::max(z_hi - off.z, target.z_ref);
+    res.geometry.periodic = job.scene.periodic;
+    res.geometry.tile = xy;
+    res.geometry.target = tg;
+    res.geometry.reference_z = ref_z;
+    if (!geom.geometry().planes().empty()) res.geometry.ground.push_back("infinite planes");
+    for (const auto& m : d.materials)
+        if (m.ground && used_material(d, m.name)) res.geometry.ground.push_back("material " + m.name);
+    for (const auto& g : job.scene.ground_materials) res.geometry.ground.push_back("material " + g);
+    if (perspective && ground_z && job.sensor.position[2] < *ground_z)
+        res.warnings.push_back(job.source + ": sensor.position is below the ground (z = " +
+                               std::to_string(job.sensor.position[2]) + " < " + std::to_string(*ground_z) +
+                               "): the camera sees the underside of the ground plane");
 
     // 4. Render.
     const auto t_trace = std::chrono::steady_clock::now();
@@ -351,6 +504,9 @@ RunResult run_job(const JobSpec& job, const RunOptions& opt) {
     res.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (res.stats.depth_limited)
         res.warnings.push_back(std::to_string(res.stats.depth_limited) + " paths reached the safety depth limit");
+    if (res.stats.transparent_limited)
+        res.warnings.push_back(std::to_string(res.stats.transparent_limited) +
+                               " rays met more than 64 transparent surfaces in a row and were stopped (absorbed)");
 
     // 5. Outputs: images first, then the JSON that names them.
     if (!job.output.image.empty()) {

@@ -23,7 +23,7 @@ public:
     /// by nothing else is "single uncollided".
     bool is_ground(const Hit& hit) const { return g_.is_ground(hit); }
     Bbox3<Real> finite_bounds() const { return g_.finite_bounds(); }
-    /// world = traced + offset (re-centring, DESIGN §3).
+    /// world = traced + offset (re-centring, docs/architecture.md).
     Vec3d offset() const { return g_.offset(); }
 
     /// A plane is horizontal when its normal has no x or y component at all (one test for

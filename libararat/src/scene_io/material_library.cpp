@@ -1,5 +1,6 @@
-// Material library reader (FORMATS.md §2): srm, transparent, mix, rpv (both forms), vpd, matmap,
+// Material library reader (docs/scene-format.md): srm, transparent, mix, rpv (both forms), vpd, matmap,
 // bump; plus a minimal Wavefront MTL reading for plain OBJ files (newmtl / Kd).
+#include <cstdio>
 #include <algorithm>
 #include <string>
 #include <string_view>
@@ -16,8 +17,8 @@ namespace detail {
 
 namespace {
 
-constexpr const char* kMatlibKeywords[] = {"srm", "transparent", "mix",  "rpv",
-                                           "vpd", "matmap",      "bump", "newmtl"};
+constexpr const char* kMatlibKeywords[] = {"srm", "transparent", "mix",  "rpv",   "vpd",
+                                           "matmap", "bump",     "ground", "newmtl"};
 constexpr const char* kMtlIgnored[] = {
     "Ka",       "Ks",    "Ke",     "Ns",     "Ni",     "d",         "Tr",
     "Tf",       "illum", "map_Ka", "map_Kd", "map_Ks", "map_Ns",    "map_d",
@@ -200,6 +201,7 @@ private:
             return;
         }
         if (kw == "mix") return mix(tk);
+        if (kw == "ground" && !mtl_mode_) return ground(tk);
         if (kw == "rpv") return rpv(tk);
         if (kw == "vpd") return vpd(tk);
         if (kw == "matmap") return matmap(tk);
@@ -216,18 +218,22 @@ private:
         fail("unknown material-library keyword " + show(kw) + did_you_mean(kw, kMatlibKeywords));
     }
 
+    /// `srm NAME FILE|VALUE [P_T]` (legacy: the optional number is the probability of sampling
+    /// transmission, not a transmittance) or `srm NAME rho=V|FILE [tau=V|FILE] [pt=V]`.
     void srm(Tokens& tk) {
-        const std::string_view name = need(tk, "material name (syntax: srm NAME FILE|VALUE [P_T])");
+        const char* syntax = "srm NAME FILE|VALUE [P_T], or srm NAME rho=V|FILE [tau=V|FILE] [pt=P_T]";
+        const std::string_view name = need(tk, (std::string("material name (syntax: ") + syntax + ")").c_str());
         const std::string_view src =
-            need(tk, "reflectance file or value (syntax: srm NAME FILE|VALUE [P_T])");
+            need(tk, (std::string("reflectance file or value (syntax: ") + syntax + ")").c_str());
+        if (src.rfind("rho=", 0) == 0) return srm_keyed(name, src, tk);
         double p_t = -1.0;
         std::string_view t;
         if (tk.next(t)) {
-            if (!parse_double(t, p_t)) fail("P_T is not a number: " + show(t));
+            if (!parse_double(t, p_t)) fail("P_T is not a number: " + show(t) + " (syntax: " + syntax + ")");
             if (p_t < 0 || p_t > 1)
                 fail("P_T (probability of sampling transmission) must be in [0, 1]");
         }
-        no_more(tk, "srm NAME FILE|VALUE [P_T]");
+        no_more(tk, syntax);
         MaterialDesc tmp;
         double v;
         if (parse_double(src, v)) {
@@ -237,6 +243,56 @@ private:
             tmp.reflectance = std::move(s.refl);
             if (s.has_trans) tmp.transmittance = std::move(s.trans);
         }
+        if (p_t > 0 && tmp.transmittance.x.empty())
+            warn("material '" + std::string(name) + "': the number after the reflectance is P_T, the probability "
+                 "of sampling transmission, not a transmittance; this material transmits nothing, so P_T > 0 "
+                 "only wastes samples (for a reflectance and a transmittance write: srm " + std::string(name) +
+                 " rho=" + std::string(src) + " tau=" + std::string(t) + ")");
+        MaterialDesc* m = define(name, MaterialDesc::Kind::srm);
+        if (!m) return;
+        m->reflectance = std::move(tmp.reflectance);
+        m->transmittance = std::move(tmp.transmittance);
+        m->p_transmit = p_t;
+    }
+    /// `ground NAME [NAME ...]`: earlier materials whose surfaces are ground (light scattered
+    /// once by them alone is single-uncollided), like infinite planes.
+    void ground(Tokens& tk) {
+        std::string_view t;
+        if (!tk.next(t)) fail("missing material name (syntax: ground NAME [NAME ...])");
+        do {
+            d_.materials[earlier(t)].ground = true;
+        } while (tk.next(t));
+    }
+    /// A `key=V|FILE` value: a constant, or the first value column of a spectrum file.
+    Tabulated keyed_spectrum(std::string_view value) {
+        double v;
+        if (parse_double(value, v)) return constant_table(v);
+        SpectrumFile s = read_spectrum(d_, resolve(value), display_, int(line_));
+        return std::move(s.refl);
+    }
+    void srm_keyed(std::string_view name, std::string_view first, Tokens& tk) {
+        MaterialDesc tmp;
+        double p_t = -1.0;
+        bool have_tau = false;
+        std::string_view t = first;
+        do {
+            const auto eq = t.find('=');
+            const std::string_view key = t.substr(0, eq == std::string_view::npos ? t.size() : eq);
+            if (eq == std::string_view::npos || eq + 1 == t.size())
+                fail("expected key=value, got " + show(t) + " (srm NAME rho=V|FILE [tau=V|FILE] [pt=P_T])");
+            const std::string_view value = t.substr(eq + 1);
+            if (key == "rho" && t.data() == first.data()) {
+                tmp.reflectance = keyed_spectrum(value);
+            } else if (key == "tau" && !have_tau) {
+                tmp.transmittance = keyed_spectrum(value);
+                have_tau = true;
+            } else if (key == "pt" && p_t < 0) {
+                if (!parse_double(value, p_t) || p_t < 0 || p_t > 1)
+                    fail("pt (probability of sampling transmission) must be a number in [0, 1]");
+            } else {
+                fail("unexpected " + show(t) + " (srm NAME rho=V|FILE [tau=V|FILE] [pt=P_T], each once)");
+            }
+        } while (tk.next(t));
         MaterialDesc* m = define(name, MaterialDesc::Kind::srm);
         if (!m) return;
         m->reflectance = std::move(tmp.reflectance);
@@ -449,7 +505,16 @@ private:
             if (!seen_newmtl()) fail("'Kd' before any 'newmtl'");
             return;  // redefinition that was ignored
         }
-        d_.materials[current_mtl_].reflectance = constant_table((rgb[0] + rgb[1] + rgb[2]) / 3.0);
+        const double grey = (rgb[0] + rgb[1] + rgb[2]) / 3.0;
+        if (rgb[0] != rgb[1] || rgb[1] != rgb[2]) {
+            char buf[96];
+            std::snprintf(buf, sizeof buf, "Kd %g %g %g is averaged to a grey reflectance %g", rgb[0], rgb[1], rgb[2],
+                          grey);
+            warn("material '" + d_.materials[current_mtl_].name + "': " + buf +
+                 " (an RGB colour has no spectrum: define the material with srm in a .matlib for a spectral "
+                 "reflectance)");
+        }
+        d_.materials[current_mtl_].reflectance = constant_table(grey);
     }
     bool seen_newmtl() const { return current_mtl_ != kNone || mtl_named_; }
     void mtl_ignored(std::string_view kw) {

@@ -11,10 +11,14 @@ struct TraceCounters {
     std::uint64_t rays = 0;         ///< closest-hit queries
     std::uint64_t shadow_rays = 0;  ///< any-hit queries
     std::uint64_t depth_limited = 0;  ///< paths stopped by the safety depth limit
+    /// rays that met more than max_transparent transparent surfaces in a row: absorbed (a view
+    /// or scattered ray) or blocked (a shadow ray), one rule for both
+    std::uint64_t transparent_limited = 0;
     TraceCounters& operator+=(const TraceCounters& o) {
         rays += o.rays;
         shadow_rays += o.shadow_rays;
         depth_limited += o.depth_limited;
+        transparent_limited += o.transparent_limited;
         return *this;
     }
 };

@@ -1,8 +1,8 @@
 #pragma once
 /// \file
-/// Tabulated sky radiance L_b(theta, phi) per band (FORMATS §3 `[sky] radiance = "map.exr"`):
+/// Tabulated sky radiance L_b(theta, phi) per band (docs/job.md `[sky] radiance = "map.exr"`):
 /// a grid of n_theta zenith rows (row 0 at the zenith, row n_theta - 1 at the horizon) by n_phi
-/// azimuth columns (column 0 starts at north, azimuth clockwise, DESIGN §5); radiance constant
+/// azimuth columns (column 0 starts at north, azimuth clockwise, docs/physics.md); radiance constant
 /// over each cell. Sampled in proportion to (sum of bands) L cos(theta) over solid angle, which
 /// is the ideal density for Lambertian surfaces; black cells are never sampled.
 #include <algorithm>

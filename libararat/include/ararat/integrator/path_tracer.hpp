@@ -1,11 +1,11 @@
 #pragma once
 /// \file
-/// Reverse Monte Carlo ray tracing (Lewis & Muller 1992; DESIGN §1). From each hit: one shadow
+/// Reverse Monte Carlo ray tracing (Lewis & Muller 1992; docs/physics.md). From each hit: one shadow
 /// ray to the sun (next-event estimation) and m diffuse rays (branching ratio; m = 1 is path
 /// tracing) drawn cosine-weighted into the reflection or transmission hemisphere, chosen with
 /// probability 1 - P_T / P_T and reweighted (so the choice never biases). The tree stops at
 /// max_order scatterings, or (max_order = 0) by Russian roulette driven by the largest band
-/// throughput. Escaped rays collect the sky. A tabulated sky is also sampled by next-event
+/// throughput. Rays escaping upwards collect the sky (none comes from below the horizon). A tabulated sky is also sampled by next-event
 /// estimation at every hit, combined with the cosine-sampled escapes by multiple importance
 /// sampling (balance heuristic; Veach 1997 §9.2); an isotropic sky is left to the cosine
 /// sampling (which is then exact for Lambertian surfaces). Geometry interface: see
@@ -54,7 +54,7 @@ public:
                bool sky_on, const SkyMap* sky_map = nullptr)
         : g_(geometry), m_(materials), sun_(sun), s_(s), sun_on_(sun.enabled()),
           sky_on_(sky_on || (sky_map && sky_map->enabled())),
-          map_(sky_map && sky_map->enabled() ? sky_map : nullptr) {
+          map_(sky_map && sky_map->enabled() ? sky_map : nullptr), sun_weight_(float(sun.sample_weight())) {
         s_.orders_tallied = std::clamp(s_.orders_tallied, 0, kMaxTalliedOrders);
         s_.branching = std::max(1, s_.branching);
     }
@@ -73,21 +73,26 @@ private:
     void trace_from(Ray ray, SpectralBundle throughput, int order, bool last_ground, int depth, float bsdf_pdf,
                     const PathLight& light, RngStream& rng, SampleTally& tally, TraceCounters& counters) const {
         for (;;) {
-            // 1. Closest hit, passing through transparent surfaces.
+            // 1. Closest hit, passing through transparent surfaces. A ray that meets more than
+            //    max_transparent of them in a row is absorbed (counted), as a shadow ray in the
+            //    same case is blocked: one rule for both, so the cap never adds light.
             typename G::Hit hit;
             SurfaceRecord sr;
-            bool found = false;
+            bool found = false, escaped = false;
             for (int crossed = 0; crossed <= s_.max_transparent; ++crossed) {
                 ++counters.rays;
-                if (!g_.intersect(ray, hit)) break;
+                if (!g_.intersect(ray, hit)) { escaped = true; break; }
                 sr = g_.surface(ray, hit);
                 if (m_.entry(sr.material).kind != MaterialKind::transparent) { found = true; break; }
                 ray.org = offset_ray_origin(sr.p, sr.p_error, sr.ng, ray.dir);
                 ray.t_min = 0;
                 ray.t_max = kInf<Real>;
             }
-            if (!found) {
-                if (!sky_on_) return;
+            if (!found && !escaped) { ++counters.transparent_limited; return; }
+            if (escaped) {
+                // The sky lights the scene from above the horizon only: a ray escaping
+                // downwards (no ground below it) sees black.
+                if (!sky_on_ || !(ray.dir.z > Real(0))) return;
                 if (!map_) {
                     tally.add(order, last_ground, throughput * light.l_sky);
                     return;
@@ -104,8 +109,10 @@ private:
             }
             const int k = order + 1;  // this hit is scattering event k
             if (s_.max_order > 0 && k > s_.max_order) return;
-            const bool ground = g_.is_ground(hit);
-            // 2. Orient: n_side is the normal on the side the ray came from (seed eq. 8).
+            // ground: geometry that is ground by kind (infinite planes) or by material
+            const bool ground = g_.is_ground(hit) || m_.entry(sr.material).ground;
+            // 2. Orient: n_side is the normal on the side the ray came from (Lewis & Muller 1992,
+            //    eq. 8).
             const Vec3r wo = -ray.dir;
             const Vec3r n_side = dot(wo, sr.ng) >= Real(0) ? sr.ng : -sr.ng;
 
@@ -118,7 +125,7 @@ private:
                 if (!f.is_black() && cos_s != Real(0)) {
                     Ray shadow{offset_ray_origin(sr.p, sr.p_error, sr.ng, ws), ws, Real(0), kInf<Real>};
                     if (!shadow_blocked(shadow, counters)) {
-                        const float w = float(std::abs(cos_s) * Real(kInvPi));
+                        const float w = float(std::abs(cos_s) * Real(kInvPi)) * sun_weight_;
                         tally.add(k, ground, throughput * f * light.e_sun * w);
                     }
                 }
@@ -201,6 +208,7 @@ private:
             shadow.t_min = 0;
             shadow.t_max = kInf<Real>;
         }
+        ++counters.transparent_limited;
         return true;
     }
 
@@ -210,6 +218,7 @@ private:
     IntegratorSettings s_;
     bool sun_on_, sky_on_;
     const SkyMap* map_;
+    float sun_weight_;  ///< Sun::sample_weight(): 1 for a point sun
 };
 
 }  // namespace ararat

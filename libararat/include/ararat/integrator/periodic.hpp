@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// Periodic (infinite) scenes (DESIGN §1): a ray leaving the tile through a side face re-enters
+/// Periodic (infinite) scenes (docs/physics.md): a ray leaving the tile through a side face re-enters
 /// through the opposite face. Wraps any geometry G with the integrator's geometry interface:
 ///   typename G::Hit; bool intersect(Ray&, Hit&) const; bool occluded(const Ray&) const;
 ///   SurfaceRecord surface(const Ray&, const Hit&) const; bool is_ground(const Hit&) const;

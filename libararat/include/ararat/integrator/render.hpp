@@ -3,8 +3,14 @@
 /// Render loops for the three sensors. Work is cut into fixed chunks of samples; every sample
 /// draws from its own counter-based stream keyed by (seed, view or pixel, sample index), and
 /// chunk results are merged in chunk order, so results are bitwise identical for any thread
-/// count (DESIGN §3 "Determinism"). Parallelism is injected (ParallelFor) to keep this header
-/// std-only; the job module passes a oneTBB loop.
+/// count (docs/architecture.md, determinism). Parallelism is injected (ParallelFor) to keep
+/// this header std-only; the job module passes a oneTBB loop.
+///
+/// Stratified dimensions (RSR wavelengths, albedo directions, pixel jitter) are paired by an
+/// independent keyed permutation of the stratum index per dimension (permute_index), never by
+/// the sample index itself: stratum i of one dimension tied to stratum i of another integrates
+/// along the diagonal instead of over the product, which biases any result whose spectral and
+/// angular (or spatial) variations do not separate.
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -73,14 +79,15 @@ struct SpectralSetup {
         }
         return den > 0 ? num / den : 0.0;
     }
-    /// E_total per band on a horizontal plane: E_sun cos(theta_sun) + E_diffuse, with
-    /// E_diffuse = pi L_sky (isotropic) or the integral of L cos over a sky map.
+    /// E_total per band on a horizontal plane: E_sun cos(theta_sun) (a solar disc: integrated
+    /// over the disc, clipped at the horizon) + E_diffuse, with E_diffuse = pi L_sky (isotropic)
+    /// or the integral of L cos over a sky map.
     std::vector<double> e_total() const {
         std::vector<double> e;
         for (std::size_t b = 0; b < bands->size(); ++b) {
             const auto& w = bands->bands[b];
             const double diffuse = sky_map ? sky_map->irradiance(b) : kPi * band_mean(w, sky->radiance);
-            e.push_back(band_mean(w, sun->irradiance) * std::max(0.0, sun->direction.z) + diffuse);
+            e.push_back(band_mean(w, sun->irradiance) * sun->horizontal_factor() + diffuse);
         }
         return e;
     }
@@ -92,47 +99,46 @@ struct RenderCounts {
 };
 
 inline constexpr std::uint64_t kChunk = 1024;
+/// Stream ids (RngStream's pixel key): views of a brf sensor use 0, 1, ..., the albedo sensor
+/// kAlbedoStream, pixel p of a camera kCameraStream + p (all below 2^48).
+inline constexpr std::uint64_t kAlbedoStream = 1ull << 40;
+inline constexpr std::uint64_t kCameraStream = 2ull << 40;
 
 /// Optional per-view BRF maps of a brf sensor: the target rectangle cut into width x height
 /// cells (column 0 at the west edge, row 0 at the north edge); each primary sample adds to the
-/// cell its target point falls in. Sums are kept in 2^-24 fixed point in atomic 64-bit
-/// integers, so they are exact and independent of the order threads add them in (bitwise
-/// determinism without per-chunk copies of the images).
+/// cell its target point falls in. Per cell and band a running mean and sum of squared
+/// deviations in double (RunningStat): no underflow for dark cells, no overflow for bright
+/// ones. Samples are added in sample order (render_brf buffers them per chunk and adds the
+/// chunks in order), so the maps are bitwise independent of the thread count.
 class BrfImages {
 public:
     BrfImages(int width, int height, std::size_t views, std::size_t bands)
         : w_(width), h_(height), nb_(bands), views_(views),
-          sum_(std::size_t(width) * std::size_t(height) * bands * views),
-          sum2_(sum_.size()), n_(std::size_t(width) * std::size_t(height) * views) {}
+          stats_(std::size_t(width) * std::size_t(height) * bands * views) {}
     int width() const { return w_; }
     int height() const { return h_; }
-    void add(std::size_t view, double u1, double u2, const SampleTally& t, const std::vector<double>& scale) {
+    std::size_t bands() const { return nb_; }
+    /// Index of the cell of target point (u1, u2) in view `view`.
+    std::size_t cell(std::size_t view, double u1, double u2) const {
         const int x = std::min(w_ - 1, int(u1 * w_)), y = h_ - 1 - std::min(h_ - 1, int(u2 * h_));
-        const std::size_t px = view * std::size_t(w_) * std::size_t(h_) + std::size_t(y) * std::size_t(w_) + std::size_t(x);
-        n_[px].fetch_add(1, std::memory_order_relaxed);
-        for (std::size_t b = 0; b < nb_; ++b) {
-            const double v = double(t.total(b)) * scale[b];
-            sum_[px * nb_ + b].fetch_add(std::llround(v * kScale), std::memory_order_relaxed);
-            sum2_[px * nb_ + b].fetch_add(std::llround(v * v * kScale), std::memory_order_relaxed);
-        }
+        return view * std::size_t(w_) * std::size_t(h_) + std::size_t(y) * std::size_t(w_) + std::size_t(x);
+    }
+    /// Adds one sample's per-band values (already scaled) to a cell. Not thread-safe.
+    void add(std::size_t cell, const double* values) {
+        for (std::size_t b = 0; b < nb_; ++b) stats_[cell * nb_ + b].add(values[b]);
     }
     /// Mean and standard error of the mean of pixel (x, y) of a view, band b.
     void pixel(std::size_t view, int x, int y, std::size_t b, float& mean, float& se) const {
         const std::size_t px = view * std::size_t(w_) * std::size_t(h_) + std::size_t(y) * std::size_t(w_) + std::size_t(x);
-        const double n = double(n_[px].load());
-        if (n < 1) { mean = 0; se = 0; return; }
-        const double m = double(sum_[px * nb_ + b].load()) / kScale / n;
-        const double m2 = double(sum2_[px * nb_ + b].load()) / kScale / n;
-        mean = float(m);
-        se = n > 1 ? float(std::sqrt(std::max(0.0, m2 - m * m) * n / (n - 1) / n)) : 0.f;
+        const RunningStat& st = stats_[px * nb_ + b];
+        mean = float(st.mean);
+        se = float(st.stderr_mean());
     }
 
 private:
-    static constexpr double kScale = 16777216.0;  // 2^24
     int w_, h_;
     std::size_t nb_, views_;
-    std::vector<std::atomic<std::int64_t>> sum_, sum2_;
-    std::vector<std::atomic<std::uint32_t>> n_;
+    std::vector<RunningStat> stats_;
 };
 
 /// One reflectance-factor estimate per view (BRF with a sun, HDRF with sun + sky): n_rays
@@ -152,23 +158,43 @@ std::vector<TallyStats> render_brf(const PathTracer<G>& tracer, const SpectralSe
     std::vector<TallyStats> partial(n_jobs, TallyStats(nb, orders));
     std::vector<TraceCounters> partial_counts(n_jobs);
     std::atomic<std::size_t> done{0};
-    pfor(n_jobs, [&](std::size_t job) {
-        const std::size_t v = job / chunks_per_view;
-        const std::uint64_t c = job % chunks_per_view;
-        const Vec3d to_sensor = views[v].towards_sensor();
-        const std::uint64_t lo = first_sample + c * kChunk, hi = std::min(first_sample + n_rays, lo + kChunk);
-        for (std::uint64_t i = lo; i < hi; ++i) {
-            RngStream rng(seed, std::uint64_t(v), std::uint32_t(i), 0);
-            RngStream rng_wl(seed, std::uint64_t(v), std::uint32_t(i), 1);
-            const PathLight light = spec.light_for(i, total_strata, rng_wl);
-            const double u1 = rng.next_double(), u2 = rng.next_double();
-            SampleTally t(nb, orders);
-            tracer.trace(brf_primary_ray(target, to_sensor, u1, u2), light, rng, t, partial_counts[job]);
-            partial[job].add(t, scale);
-            if (images) images->add(v, u1, u2, t, scale);
-        }
-        if (progress) progress(double(done.fetch_add(1) + 1) / double(n_jobs));
-    });
+    // With images, chunks run in waves whose per-sample cell values are buffered and then
+    // added to the maps in chunk order (bounded memory: kWave chunks of samples).
+    constexpr std::size_t kWave = 64;
+    const std::size_t wave = images ? kWave : std::max<std::size_t>(1, n_jobs);
+    std::vector<std::vector<std::size_t>> cells(images ? wave : 0);
+    std::vector<std::vector<double>> values(images ? wave : 0);
+    for (std::size_t w0 = 0; w0 < n_jobs; w0 += wave) {
+        const std::size_t w1 = std::min(n_jobs, w0 + wave);
+        pfor(w1 - w0, [&](std::size_t jj) {
+            const std::size_t job = w0 + jj;
+            const std::size_t v = job / chunks_per_view;
+            const std::uint64_t c = job % chunks_per_view;
+            const Vec3d to_sensor = views[v].towards_sensor();
+            const std::uint64_t lo = first_sample + c * kChunk, hi = std::min(first_sample + n_rays, lo + kChunk);
+            if (images) {
+                cells[jj].clear();
+                values[jj].clear();
+            }
+            for (std::uint64_t i = lo; i < hi; ++i) {
+                RngStream rng(seed, std::uint64_t(v), i, 0);
+                RngStream rng_wl(seed, std::uint64_t(v), i, 1);
+                const PathLight light = spec.light_for(i, total_strata, rng_wl);
+                const double u1 = rng.next_double(), u2 = rng.next_double();
+                SampleTally t(nb, orders);
+                tracer.trace(brf_primary_ray(target, to_sensor, u1, u2), light, rng, t, partial_counts[job]);
+                partial[job].add(t, scale);
+                if (images) {
+                    cells[jj].push_back(images->cell(v, u1, u2));
+                    for (std::size_t b = 0; b < nb; ++b) values[jj].push_back(double(t.total(b)) * scale[b]);
+                }
+            }
+            if (progress) progress(double(done.fetch_add(1) + 1) / double(n_jobs));
+        });
+        if (images)
+            for (std::size_t jj = 0; jj < w1 - w0; ++jj)
+                for (std::size_t k = 0; k < cells[jj].size(); ++k) images->add(cells[jj][k], &values[jj][k * nb]);
+    }
     std::vector<TallyStats> out(views.size(), TallyStats(nb, orders));
     for (std::size_t job = 0; job < n_jobs; ++job) {
         out[job / chunks_per_view].merge(partial[job]);
@@ -179,9 +205,10 @@ std::vector<TallyStats> render_brf(const PathTracer<G>& tracer, const SpectralSe
 }
 
 /// Directional-hemispherical reflectance (albedo): exitant directions cosine-distributed over
-/// the hemisphere, stratified in (cos^2 theta, phi) (seed eq. 13), positions uniform over the
-/// target. The mean of pi L / E_total over such rays is the albedo. Stratification makes the
-/// reported standard error conservative.
+/// the hemisphere, stratified in (sin^2 theta, phi) (Lewis & Muller 1992, eq. 13), positions
+/// uniform over the target. The mean of pi L / E_total over such rays is the albedo. The
+/// wavelength strata are paired with the direction strata by a keyed permutation.
+/// Stratification makes the reported standard error conservative.
 template <class G>
 TallyStats render_albedo(const PathTracer<G>& tracer, const SpectralSetup& spec, const TargetArea& target,
                          std::uint64_t n_rays, std::uint64_t seed, int orders, const ParallelFor& pfor,
@@ -195,12 +222,13 @@ TallyStats render_albedo(const PathTracer<G>& tracer, const SpectralSetup& spec,
     std::vector<TallyStats> partial(chunks, TallyStats(nb, orders));
     std::vector<TraceCounters> partial_counts(chunks);
     std::atomic<std::size_t> done{0};
+    const std::uint64_t wl_key = mix64(seed ^ kAlbedoStream);
     pfor(chunks, [&](std::size_t c) {
         const std::uint64_t lo = c * kChunk, hi = std::min(n_rays, lo + kChunk);
         for (std::uint64_t i = lo; i < hi; ++i) {
-            RngStream rng(seed, 1ull << 40, std::uint32_t(i), 0);
-            RngStream rng_wl(seed, 1ull << 40, std::uint32_t(i), 1);
-            const PathLight light = spec.light_for(i, n_rays, rng_wl);
+            RngStream rng(seed, kAlbedoStream, i, 0);
+            RngStream rng_wl(seed, kAlbedoStream, i, 1);
+            const PathLight light = spec.light_for(permute_index(i, n_rays, wl_key), n_rays, rng_wl);
             // stratum (a, b) of a side x side grid over the unit square; leftovers random
             double s1 = rng.next_double(), s2 = rng.next_double();
             if (i < side * side) {
@@ -224,7 +252,8 @@ TallyStats render_albedo(const PathTracer<G>& tracer, const SpectralSetup& spec,
     return out;
 }
 
-/// Radiance image of a pinhole camera: spp stratified samples per pixel (jittered grid).
+/// Radiance image of a pinhole camera: spp stratified samples per pixel (jittered grid), the
+/// wavelength strata paired with the jitter cells by a keyed permutation per pixel.
 /// Returns per pixel (row-major, top row first) the tally statistics of radiance; the caller
 /// reduces them to images.
 template <class G>
@@ -242,10 +271,11 @@ std::vector<TallyStats> render_perspective(const PathTracer<G>& tracer, const Sp
     pfor(std::size_t(cam.height), [&](std::size_t y) {
         for (std::size_t x = 0; x < std::size_t(cam.width); ++x) {
             const std::size_t p = y * std::size_t(cam.width) + x;
+            const std::uint64_t wl_key = mix64(seed ^ (kCameraStream + p));
             for (std::uint64_t s = 0; s < spp; ++s) {
-                RngStream rng(seed, (2ull << 40) + p, std::uint32_t(s), 0);
-                RngStream rng_wl(seed, (2ull << 40) + p, std::uint32_t(s), 1);
-                const PathLight light = spec.light_for(s, spp, rng_wl);
+                RngStream rng(seed, kCameraStream + p, s, 0);
+                RngStream rng_wl(seed, kCameraStream + p, s, 1);
+                const PathLight light = spec.light_for(permute_index(s, spp, wl_key), spp, rng_wl);
                 double j1 = rng.next_double(), j2 = rng.next_double();
                 if (s < side * side) {
                     j1 = (double(s % side) + j1) / double(side);

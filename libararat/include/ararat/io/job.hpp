@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// The job model (FORMATS.md §3): what to render, read from TOML or built in code. Every field
+/// The job model (docs/job.md): what to render, read from TOML or built in code. Every field
 /// has its default here; paths are resolved against the job file's folder by the loader.
 #include <array>
 #include <cstdint>
@@ -24,6 +24,9 @@ struct JobSpec {
         std::vector<std::string> materials;  ///< material libraries (optional if the scene says mtllib)
         bool periodic = false;
         std::optional<std::array<double, 4>> tile;  ///< xmin ymin xmax ymax
+        /// Materials whose surfaces are ground (single-uncollided tally, reference plane), in
+        /// addition to infinite planes, which are always ground.
+        std::vector<std::string> ground_materials;
     } scene;
 
     struct Spectral {
@@ -47,7 +50,7 @@ struct JobSpec {
         std::vector<double> view_zenith_deg{0.0};
         std::vector<double> view_azimuth_deg{0.0};
         std::optional<std::array<double, 4>> target;  ///< default: the tile / scene xy bounds
-        std::optional<double> reference_z;           ///< default: the ground (lowest plane or bounds)
+        std::optional<double> reference_z;           ///< default: the ground (highest horizontal plane, else the scene's bottom)
         // perspective
         std::array<double, 3> position{0, 0, 10};
         std::array<double, 3> look_at{0, 0, 0};
@@ -70,6 +73,10 @@ struct JobSpec {
         std::string json;   ///< results JSON ("" = none)
         std::string image;  ///< images (EXR/TIFF), one per view ("" = none)
     } output;
+
+    /// Warnings found while loading ("file:line: message"): keys that the chosen sensor does
+    /// not use, and the like. run_job copies them into the results.
+    std::vector<std::string> warnings;
 };
 
 /// Loads and validates a job file; `overrides` are "key=value" strings (`--set`), applied

@@ -1,7 +1,8 @@
 #pragma once
 /// \file
-/// Results of a run (FORMATS.md §4) in std types, their JSON form, and the entry point that
+/// Results of a run (docs/results.md) in std types, their JSON form, and the entry point that
 /// runs a job. Every estimate carries its standard error.
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -20,7 +21,9 @@ struct Estimate {
 struct ViewResult {
     double zenith_deg = 0, azimuth_deg = 0;
     std::uint64_t rays = 0;
-    Estimate brf;  ///< BRF (HDRF with a sky); radiance for a perspective sensor
+    Estimate brf;  ///< BRF (HDRF with a sky); radiance for a perspective sensor; albedo
+    /// brf = unscattered + single_uncollided + single_collided + multiple
+    Estimate unscattered;  ///< sky light reaching the sensor without scattering (order 0)
     Estimate single_uncollided, single_collided, multiple;
     std::vector<Estimate> by_order;  ///< orders 1..K
     std::string image;               ///< image written for this view ("" if none)
@@ -28,6 +31,7 @@ struct ViewResult {
 
 struct RunStats {
     std::uint64_t rays_traced = 0, shadow_rays = 0, camera_paths = 0, depth_limited = 0;
+    std::uint64_t transparent_limited = 0;  ///< rays stopped after max_transparent crossings
     double seconds = 0, build_seconds = 0;
     double trace_seconds = 0;      ///< wall time of the render loops alone
     double trace_cpu_seconds = 0;  ///< process CPU time of the render loops (all threads)
@@ -35,10 +39,38 @@ struct RunStats {
     std::uint64_t scene_primitives = 0, stored_primitives = 0, memory_bytes = 0;
 };
 
+/// Where a result came from: enough to reproduce it.
+struct Provenance {
+    std::string version;       ///< library version
+    std::string commit;        ///< source commit the program was built from ("" if unknown)
+    std::string date_utc;      ///< start of the run, ISO 8601
+    std::string host;          ///< machine name
+    std::string command_line;  ///< as given by the caller (the CLI passes its argv)
+    std::uint64_t seed = 0;
+    int threads = 1;
+};
+
+/// The geometry a run actually used, after defaults (world coordinates, metres).
+struct ResolvedGeometry {
+    bool periodic = false;
+    std::array<double, 4> tile{};    ///< xmin ymin xmax ymax (periodic: the repeated tile)
+    std::array<double, 4> target{};  ///< area observed on the reference plane (brf, albedo)
+    double reference_z = 0;          ///< height of the reference plane
+    std::vector<std::string> ground; ///< what counts as ground: "infinite planes", material names
+};
+
 struct RunResult {
     std::string version;
+    Provenance provenance;
     std::string job_json;  ///< the resolved job (job_to_json)
     std::string sensor;    ///< brf | perspective | albedo
+    /// what the views' "brf" values are: "brf" (sun only), "hdrf" (a sky is on), "albedo",
+    /// or "radiance" (perspective)
+    std::string quantity;
+    ResolvedGeometry geometry;
+    /// Irradiance of a horizontal plane per band, E_sun cos(theta_sun) + E_diffuse: the
+    /// normalisation of BRF, HDRF and albedo (same units as sun.irradiance)
+    std::vector<double> e_total;
     std::vector<double> bands_nm;
     std::vector<std::string> band_names;
     std::vector<ViewResult> views;
@@ -57,6 +89,7 @@ struct RunResult {
 
 struct RunOptions {
     int threads = 0;                         ///< 0: all cores
+    std::string command_line;                ///< recorded in the results' provenance
     std::function<void(double)> progress;    ///< fraction done, from worker threads
     std::function<void(const std::string&)> warn;  ///< one line per warning
     /// Non-empty: record the render's geometry queries (first 2 million of each kind) into
@@ -70,7 +103,7 @@ struct RunOptions {
 /// input. Results are bitwise identical for any thread count with the same seed.
 RunResult run_job(const JobSpec& job, const RunOptions& options = {});
 
-/// FORMATS.md §4 JSON text.
+/// The results JSON text (docs/results.md).
 std::string results_to_json(const RunResult& r);
 
 /// Writes text to path atomically (temporary file + rename; parent folders created).

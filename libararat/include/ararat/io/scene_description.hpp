@@ -90,6 +90,7 @@ struct MaterialDesc {
     std::vector<std::pair<int, std::string>> dn_materials;
     std::string bump_mode;  ///< "u", "v" or "uv"
     bool defined = true;    ///< false for a name used by `usemtl` but not in any library
+    bool ground = false;    ///< `ground NAME`: surfaces of this material are ground (tallies)
     SourceLoc loc;
 };
 

@@ -1,9 +1,10 @@
 #pragma once
 /// \file
 /// Radiometric materials as the integrator sees them: for every material in use, its kind and
-/// per-band reflectance rho and transmittance tau (bi-Lambertian, seed eq. 8: rho applies when
+/// per-band reflectance rho and transmittance tau (bi-Lambertian, Lewis & Muller 1992 eq. 8: rho applies when
 /// incident and exitant directions are on the same side of the surface, tau otherwise).
-/// Only the materials and bands in use are tabulated (DESIGN §3 "model only what a scene needs").
+/// Only the materials and bands in use are tabulated (docs/architecture.md: model only what a
+/// scene needs).
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -30,6 +31,7 @@ public:
         std::string name;
         MaterialKind kind = MaterialKind::lambertian;
         float p_transmit = 0.f;  ///< probability of sampling the transmission hemisphere
+        bool ground = false;     ///< surfaces of this material are ground (single-uncollided tally)
     };
 
     /// bands: the run's wavebands. Impulse-only runs store values per band; runs with RSR
@@ -52,6 +54,8 @@ public:
     std::size_t size() const { return entries_.size(); }
     std::size_t bands() const { return n_bands_; }
     const Entry& entry(std::uint32_t m) const { return entries_[m]; }
+    /// Marks material m as ground: light scattered once by it is single-uncollided.
+    void set_ground(std::uint32_t m, bool ground) { entries_[m].ground = ground; }
 
     /// Adds a bi-Lambertian material; p_transmit < 0 selects the default tau/(rho+tau) (band
     /// means). Throws JobError for rho, tau outside [0,1] or rho + tau > 1 at any band centre or
@@ -79,10 +83,15 @@ public:
             sum_t += tau.x.empty() ? 0.0 : tau(c);
         }
         bool has_t = false, has_r = false;
+        double grid_r = 0, grid_t = 0;
         for (std::size_t i = 0; i < n; ++i) {
             has_r |= values_[off + i] > 0.f;
             has_t |= values_[off + n + i] > 0.f;
+            grid_r += values_[off + i];
+            grid_t += values_[off + n + i];
         }
+        // black at every band centre but not on the RSR grid: take P_T from the grid (never 0/0)
+        if (!(sum_r + sum_t > 0)) { sum_r = grid_r; sum_t = grid_t; }
         double pt;
         if (!has_t) pt = 0.0;
         else if (!has_r) pt = 1.0;

@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// The BRF/HDRF sensor (DESIGN §1, FORMATS §3 `type = "brf"`): for each view direction,
+/// The BRF/HDRF sensor (docs/physics.md, docs/job.md `type = "brf"`): for each view direction,
 /// orthographic rays through points drawn uniformly over a target rectangle on the reference
 /// plane z = z_ref. BRF = pi L / E_total, with L the mean radiance of those rays. Uniform
 /// (unstratified) positions keep the per-sample variance an unbiased estimate of the error.
@@ -44,7 +44,7 @@ inline Ray brf_primary_ray(const TargetArea& t, const Vec3d& towards_sensor, dou
     return Ray{Vec3r(o), Vec3r(-towards_sensor), Real(0), kInf<Real>};
 }
 
-/// A pinhole camera (FORMATS §3 `type = "perspective"`): fov_deg is the full horizontal angle;
+/// A pinhole camera (docs/job.md `type = "perspective"`): fov_deg is the full horizontal angle;
 /// pixel (0,0) is the top-left; up is +z unless the camera looks along z (then +y).
 struct PerspectiveCamera {
     Vec3d position, forward, right, up;
