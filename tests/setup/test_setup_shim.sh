@@ -183,14 +183,14 @@ check "configured with the sanitizers and no Python module" has_line "$ST/calls"
 
 # --- 6. ARARAT_BUILD_DIR, ARARAT_JOBS, ARARAT_PYTHON; relative folders are the caller's --------
 new_case overrides
-mkdir -p "$T/overrides/work" "$T/overrides/py"
+mkdir -p "$T/overrides/wk" "$T/overrides/py"
 cp "$T/shim/python3" "$T/overrides/py/python3.11"
-CWD="$T/overrides/work" run ARARAT_BUILD_DIR=out/b ARARAT_JOBS=1 \
+CWD="$T/overrides/wk" run ARARAT_BUILD_DIR=out/b ARARAT_JOBS=1 \
   ARARAT_PYTHON="$T/overrides/py/python3.11" -- bash "$R/scripts/test"
 check "exits 0" is "$RC" 0
 check "relative ARARAT_BUILD_DIR is taken from the caller's folder" file_is "$ST/ctest-cwd" \
-  "$T/overrides/work/out/b"
-check "ARARAT_JOBS reaches the build" has_line "$ST/calls" "^cmake --build $T/overrides/work/out/b -j 1\$"
+  "$T/overrides/wk/out/b"
+check "ARARAT_JOBS reaches the build" has_line "$ST/calls" "^cmake --build $T/overrides/wk/out/b -j 1\$"
 check "ARARAT_PYTHON makes the venv" has_line "$ST/calls" \
   "^python -m venv --clear $R/.venv \| $T/overrides/py/python3.11\$"
 : >"$ST/calls"
