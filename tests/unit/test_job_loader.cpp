@@ -221,3 +221,32 @@ TEST_CASE("job: validate_job applies the loader's range checks to jobs built in 
     CHECK(fails([](io::JobSpec& k) { k.sun.azimuth_deg = std::nan(""); }, "azimuth"));
     io::validate_job(j);  // the good job passes
 }
+
+TEST_CASE("fuzz regressions: fuzz_job inputs load or throw ararat::Error, and what loads validates", "[job][fuzz]") {
+    // the set-up of tests/fuzz/fuzz_job.cpp: an empty folder with the two files a job may name
+    TempDir t;
+    t.write("s.obj", "v 0 0 1\nv 0 0 0\nplane -2 -1\n");
+    t.write("m.matlib", "srm soil 0.3\n");
+    const fs::path old = fs::current_path();
+    fs::current_path(t.dir);
+    int files = 0;
+    for (const char* kind : {"regressions", "corpus"}) {
+        const fs::path dir = fs::path(ARARAT_SOURCE_DIR) / "tests/fuzz" / kind / "fuzz_job";
+        if (!fs::is_directory(dir)) continue;
+        for (const auto& e : fs::directory_iterator(dir)) {
+            if (!e.is_regular_file()) continue;
+            ++files;
+            std::ifstream in(e.path(), std::ios::binary);
+            const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+            INFO(e.path().string());
+            try {
+                const io::JobSpec j = io::parse_job(text, "fuzz.toml");
+                CHECK_NOTHROW(io::validate_job(j));
+            } catch (const Error& err) {
+                CHECK(std::string(err.what()).rfind("fuzz.toml", 0) == 0);
+            }
+        }
+    }
+    fs::current_path(old);
+    CHECK(files >= 4);
+}

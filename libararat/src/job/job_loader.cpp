@@ -216,8 +216,16 @@ public:
         fs::path p(n.value<std::string>().value());
         if (p.empty()) throw w_.at(n, what + " is empty");
         const bool from_command_line = w_.overrides.count(what) > 0;
-        if (p.is_relative()) p = from_command_line ? fs::absolute(p) : base_ / p;
-        if (must_exist && !fs::exists(p)) throw w_.at(n, what + ": file not found: " + p.string());
+        std::error_code ec;  // no filesystem_error escapes: a bad name is a positioned message
+        if (p.is_relative()) {
+            if (!from_command_line) p = base_ / p;
+            else if (fs::path a = fs::absolute(p, ec); !ec) p = a;
+        }
+        if (must_exist) {
+            const bool found = fs::exists(p, ec);
+            if (ec) throw w_.at(n, what + ": cannot look up " + p.string() + ": " + ec.message());
+            if (!found) throw w_.at(n, what + ": file not found: " + p.string());
+        }
         return p.lexically_normal().string();
     }
     void spectrum(const char* table, const char* key, SpectrumSpec& out) const {

@@ -312,13 +312,6 @@ void render(const G& geom, const JobSpec& job, const MaterialTable& mats, const 
 
 namespace {
 
-bool used_material(const SceneDescription& d, const std::string& name) {
-    const std::vector<char> used = materials_used_by_primitives(d);
-    for (std::uint32_t i = 0; i < d.materials.size(); ++i)
-        if (d.materials[i].name == name) return used[i] != 0;
-    return false;
-}
-
 std::string utc_now_iso() {
     const std::time_t t = std::time(nullptr);
     std::tm tm{};
@@ -469,9 +462,14 @@ RunResult run_job(const JobSpec& job, const RunOptions& opt) {
     res.geometry.target = tg;
     res.geometry.reference_z = ref_z;
     if (!geom.geometry().planes().empty()) res.geometry.ground.push_back("infinite planes");
-    for (const auto& m : d.materials)
-        if (m.ground && used_material(d, m.name)) res.geometry.ground.push_back("material " + m.name);
-    for (const auto& g : job.scene.ground_materials) res.geometry.ground.push_back("material " + g);
+    {
+        const std::vector<char> used = materials_used_by_primitives(d);
+        for (std::uint32_t i = 0; i < d.materials.size(); ++i)
+            if (d.materials[i].ground && used[i]) res.geometry.ground.push_back("material " + d.materials[i].name);
+    }
+    for (const auto& g : job.scene.ground_materials)
+        if (std::find(res.geometry.ground.begin(), res.geometry.ground.end(), "material " + g) == res.geometry.ground.end())
+            res.geometry.ground.push_back("material " + g);
     if (perspective && ground_z && job.sensor.position[2] < *ground_z)
         res.warnings.push_back(job.source + ": sensor.position is below the ground (z = " +
                                std::to_string(job.sensor.position[2]) + " < " + std::to_string(*ground_z) +
