@@ -31,7 +31,7 @@ py::dict to_dict(const io::RunResult& r) {
     py::dict geo;
     geo["periodic"] = r.geometry.periodic;
     geo["tile"] = r.geometry.tile;
-    geo["target"] = r.geometry.target;
+    if (r.sensor != "perspective") geo["target"] = r.geometry.target;
     geo["reference_z"] = r.geometry.reference_z;
     geo["ground"] = r.geometry.ground;
     d["geometry"] = geo;
@@ -44,6 +44,14 @@ py::dict to_dict(const io::RunResult& r) {
     prov["seed"] = r.provenance.seed;
     prov["threads"] = r.provenance.threads;
     d["provenance"] = prov;
+    py::dict units;
+    units["wavelength"] = "nm";
+    units["angles"] = "degrees";
+    units["lengths"] = "scene units (metres)";
+    units["brf"] = "1 (reflectance factor)";
+    units["radiance"] = "units of sun.irradiance (or sky.radiance x pi) per steradian";
+    units["e_total"] = "units of sun.irradiance";
+    d["units"] = units;
     d["bands_nm"] = py::array_t<double>(py::ssize_t(nb), r.bands_nm.data());
     d["band_names"] = r.band_names;
     std::vector<std::vector<double>> val, se, uns, uns_se, unc, unc_se, col, col_se, mul, mul_se;
@@ -193,6 +201,10 @@ void bind_render(py::module_& m) {
         [](const J& j, int threads) {
             io::RunOptions o;
             o.threads = threads;
+            // provenance: the Python program that called render
+            py::list argv = py::module_::import("sys").attr("argv");
+            o.command_line = "python";
+            for (auto a : argv) o.command_line += " " + py::str(a).cast<std::string>();
             io::RunResult r;
             {
                 py::gil_scoped_release release;
@@ -203,8 +215,10 @@ void bind_render(py::module_& m) {
         py::arg("job"), py::arg("threads") = 0,
         "Runs a job (and writes its outputs, if it names any). Returns a dict with the fields of the\n"
         "results JSON as numpy arrays: bands_nm, view_zenith_deg, view_azimuth_deg, brf (views x bands;\n"
-        "'radiance' for a perspective sensor), stderr, single_uncollided, single_collided, multiple\n"
-        "(each with *_stderr), views (per-view by_order), albedo (+ albedo_stderr) for an albedo\n"
+        "'radiance' for a perspective sensor; `quantity` says brf, hdrf, albedo or radiance), stderr,\n"
+        "unscattered, single_uncollided, single_collided, multiple (each with *_stderr; they add up to\n"
+        "brf), e_total, geometry (tile, target, reference_z, ground as used), provenance, units,\n"
+        "views (per-view by_order), albedo (+ albedo_stderr) for an albedo\n"
         "sensor, image (+ image_stderr, height x width x bands) for a perspective sensor, view_images\n"
         "(+ view_images_stderr: one BRF map per view) for a brf sensor with output.image, stats, json.\n"
         "The GIL is released while tracing.");

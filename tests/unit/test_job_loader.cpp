@@ -155,7 +155,8 @@ TEST_CASE("job: keys the chosen sensor does not use are warned about, with their
                                        {"scene.tile=[0, 0, 1, 1]"});
     REQUIRE(j.warnings.size() == 2);
     CHECK(j.warnings[0].find("job.toml:10: sensor.position is not used by a brf sensor") != std::string::npos);
-    CHECK(j.warnings[1].find("scene.tile is not used by a scene that is not periodic") != std::string::npos);
+    CHECK(j.warnings[1].find("scene.tile without scene.periodic = true: the scene is not repeated") !=
+          std::string::npos);
     const io::JobSpec p = io::load_job(t.write("job.toml", kGood), {"sensor.type=perspective"});
     bool rays = false, views = false;
     for (const auto& w : p.warnings) {

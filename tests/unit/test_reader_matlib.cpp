@@ -217,10 +217,19 @@ TEST_CASE("matlib: srm rho= tau= pt= form, and a warning for a legacy P_T on a m
     REQUIRE(d.warnings.size() == 1);
     CHECK(d.warnings[0].find("x.matlib:3: material 'old': the number after the reflectance is P_T") !=
           std::string::npos);
-    CHECK(d.warnings[0].find("srm old rho=0.5 tau=0.5") != std::string::npos);
+    CHECK(d.warnings[0].find("so it is ignored (for a reflectance and a transmittance write: srm old rho=0.5 tau=0.5)") != std::string::npos);
     SceneDescription e;
     reader_test::require_error([&] { parse_material_library_text("srm x rho=0.1 rho=0.2\n", "x.matlib", e); },
                                "x.matlib:1: ", "each once");
     reader_test::require_error([&] { parse_material_library_text("srm x rho=0.1 tau\n", "x.matlib", e); },
                                "x.matlib:1: ", "key=value");
+}
+
+TEST_CASE("matlib: rho=/tau= refuse a three-column file as ambiguous", "[matlib]") {
+    TempDir dir;
+    dir.write("three.dat", "400 0.4 0.3\n900 0.5 0.3\n");
+    SceneDescription d;
+    reader_test::require_error(
+        [&] { parse_material_library_text("srm x rho=0.1 tau=" + (dir.path / "three.dat").string() + "\n", "x.matlib", d); },
+        "x.matlib:1: ", "two value columns");
 }

@@ -273,7 +273,10 @@ void warn_unused_keys(const Reader& r, const Where& w, JobSpec& j) {
     if (type == "albedo") unused("sensor", "pixels", by);
     if (type == "brf" && j.output.image.empty())
         unused("sensor", "pixels", "without output.image (the size of the per-view BRF maps)");
-    if (!j.scene.periodic) unused("scene", "tile", "by a scene that is not periodic (scene.periodic = false)");
+    if (!j.scene.periodic)
+        if (const toml::node* n = r.get("scene", "tile"))
+            j.warnings.push_back(w.at(*n, "scene.tile without scene.periodic = true: the scene is not repeated; "
+                                          "the tile only serves as the default sensor.target").what());
 }
 
 JobSpec read(const toml::table& root, const Where& w, const fs::path& base) {
@@ -413,7 +416,8 @@ JobSpec read(const toml::table& root, const Where& w, const fs::path& base) {
     if (const toml::node* n = r.get("output", "json")) j.output.json = r.path(*n, "output.json", false);
     if (const toml::node* n = r.get("output", "image")) {
         j.output.image = r.path(*n, "output.image", false);
-        const std::string ext = fs::path(j.output.image).extension().string();
+        std::string ext = fs::path(j.output.image).extension().string();
+        for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
         if (ext != ".exr" && ext != ".tif" && ext != ".tiff")
             throw w.at(*n, "output.image must end in .exr, .tif or .tiff (multi-band float images)");
     }

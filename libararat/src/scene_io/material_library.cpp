@@ -245,8 +245,8 @@ private:
         }
         if (p_t > 0 && tmp.transmittance.x.empty())
             warn("material '" + std::string(name) + "': the number after the reflectance is P_T, the probability "
-                 "of sampling transmission, not a transmittance; this material transmits nothing, so P_T > 0 "
-                 "only wastes samples (for a reflectance and a transmittance write: srm " + std::string(name) +
+                 "of sampling transmission, not a transmittance; this material transmits nothing, so it is "
+                 "ignored (for a reflectance and a transmittance write: srm " + std::string(name) +
                  " rho=" + std::string(src) + " tau=" + std::string(t) + ")");
         MaterialDesc* m = define(name, MaterialDesc::Kind::srm);
         if (!m) return;
@@ -263,11 +263,15 @@ private:
             d_.materials[earlier(t)].ground = true;
         } while (tk.next(t));
     }
-    /// A `key=V|FILE` value: a constant, or the first value column of a spectrum file.
-    Tabulated keyed_spectrum(std::string_view value) {
+    /// A `key=V|FILE` value: a constant, or the single value column of a spectrum file (a
+    /// file with a transmittance column is ambiguous here: use `srm NAME FILE`).
+    Tabulated keyed_spectrum(std::string_view key, std::string_view value) {
         double v;
         if (parse_double(value, v)) return constant_table(v);
         SpectrumFile s = read_spectrum(d_, resolve(value), display_, int(line_));
+        if (s.has_trans)
+            fail(std::string(key) + "=" + std::string(value) + ": the file has two value columns (reflectance and "
+                 "transmittance); give it as `srm NAME " + std::string(value) + "`, or a file with one column");
         return std::move(s.refl);
     }
     void srm_keyed(std::string_view name, std::string_view first, Tokens& tk) {
@@ -282,9 +286,9 @@ private:
                 fail("expected key=value, got " + show(t) + " (srm NAME rho=V|FILE [tau=V|FILE] [pt=P_T])");
             const std::string_view value = t.substr(eq + 1);
             if (key == "rho" && t.data() == first.data()) {
-                tmp.reflectance = keyed_spectrum(value);
+                tmp.reflectance = keyed_spectrum(key, value);
             } else if (key == "tau" && !have_tau) {
-                tmp.transmittance = keyed_spectrum(value);
+                tmp.transmittance = keyed_spectrum(key, value);
                 have_tau = true;
             } else if (key == "pt" && p_t < 0) {
                 if (!parse_double(value, p_t) || p_t < 0 || p_t > 1)

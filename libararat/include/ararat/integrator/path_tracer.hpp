@@ -122,7 +122,8 @@ private:
                 const Real cos_s = dot(ws, n_side);
                 const bool transmit = cos_s < Real(0);
                 const SpectralBundle f = m_.eval(sr.material, transmit, light.wavelengths);
-                if (!f.is_black() && cos_s != Real(0)) {
+                // the part of a solar disc below the horizon sends no light (as E_total assumes)
+                if (!f.is_black() && cos_s != Real(0) && ws.z > Real(0)) {
                     Ray shadow{offset_ray_origin(sr.p, sr.p_error, sr.ng, ws), ws, Real(0), kInf<Real>};
                     if (!shadow_blocked(shadow, counters)) {
                         const float w = float(std::abs(cos_s) * Real(kInvPi)) * sun_weight_;

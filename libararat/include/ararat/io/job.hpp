@@ -24,8 +24,8 @@ struct JobSpec {
         std::vector<std::string> materials;  ///< material libraries (optional if the scene says mtllib)
         bool periodic = false;
         std::optional<std::array<double, 4>> tile;  ///< xmin ymin xmax ymax
-        /// Materials whose surfaces are ground (single-uncollided tally, reference plane), in
-        /// addition to infinite planes, which are always ground.
+        /// Materials whose surfaces are ground (the single-uncollided tally), in addition to
+        /// infinite planes, which are always ground (and set the default reference plane).
         std::vector<std::string> ground_materials;
     } scene;
 
