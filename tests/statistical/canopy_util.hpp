@@ -6,6 +6,7 @@
 
 #include "ararat/integrator/periodic.hpp"
 #include "ararat/integrator/render.hpp"
+#include "ararat/io/scene_description.hpp"
 #include "ararat/scene/build_geometry.hpp"
 #include "ararat/scene/synthetic.hpp"
 #include "ararat/tools/parallel_tbb.hpp"

@@ -6,6 +6,7 @@
 
 #include "ararat/integrator/periodic.hpp"
 #include "ararat/integrator/render.hpp"
+#include "ararat/io/scene_description.hpp"
 #include "ararat/scene/synthetic.hpp"
 #include "catch.hpp"
 #include "unit/test_integrator_util.hpp"

@@ -21,13 +21,13 @@ using namespace ararat::accel_test;
 namespace {
 
 struct SceneMaker {
-    io::SceneDescription d;
+    SceneDescription d;
     RngStream rng{1234, 0, 0, 0};
     SceneMaker() { d.files = {"test.obj"}; d.materials.resize(3); }
     double u() { return rng.next_double(); }
     std::uint32_t v(Vec3d p) { d.vertices.push_back(p); return std::uint32_t(d.vertices.size() - 1); }
     std::uint32_t group(const std::string& name, bool def, std::uint32_t parent, Transform t = {}) {
-        io::GroupDesc g;
+        GroupDesc g;
         g.name = name;
         g.is_definition = def;
         g.parent = parent;
@@ -65,7 +65,7 @@ struct SceneMaker {
 /// A field with every primitive type, clones nested 3 deep (root -> pair -> plant -> leafset),
 /// a cloned non-definition group with its own transform, and optionally non-uniform scales
 /// and rotated ellipsoids (which a flattened copy cannot represent).
-io::SceneDescription field_scene(bool flattenable, Vec3d origin = {0, 0, 0}) {
+SceneDescription field_scene(bool flattenable, Vec3d origin = {0, 0, 0}) {
     SceneMaker m;
     auto& d = m.d;
     const std::uint32_t leafset = m.group("leafset", true, 0);
@@ -178,7 +178,7 @@ std::vector<Ray> scene_rays(const SceneGeometry& g, std::size_t n, std::uint64_t
 }  // namespace
 
 TEST_CASE("scene: instanced closest hit equals brute force over every rendered primitive", "[accel]") {
-    const io::SceneDescription d = field_scene(false);
+    const SceneDescription d = field_scene(false);
     const SceneGeometry g = build_scene_geometry(d);
     // structure: leafset, plant, pair, bush, world
     CHECK(g.prototype_count() == 5);
@@ -239,8 +239,8 @@ namespace {
 
 /// Flattens every clone of d into world-space primitives of the root group (double precision
 /// transforms; similarity transforms only: discs, spheres, cylinders, spheroids keep their kind).
-io::SceneDescription flatten(const io::SceneDescription& d) {
-    io::SceneDescription f;
+SceneDescription flatten(const SceneDescription& d) {
+    SceneDescription f;
     f.files = d.files;
     f.materials = d.materials;
     auto v = [&](Vec3d p) { f.vertices.push_back(p); return std::uint32_t(f.vertices.size() - 1); };
@@ -283,8 +283,8 @@ io::SceneDescription flatten(const io::SceneDescription& d) {
 TEST_CASE("scene: flattened copy of a cloned scene gives the same hits within float tolerance", "[accel]") {
     // Far from the origin (UTM-sized) so that re-centring is exercised too.
     const Vec3d utm{512345.0, 5123456.0, 80.0};
-    const io::SceneDescription d = field_scene(true, utm);
-    const io::SceneDescription f = flatten(d);
+    const SceneDescription d = field_scene(true, utm);
+    const SceneDescription f = flatten(d);
     const SceneGeometry gi = build_scene_geometry(d);
     const SceneGeometry gf = build_scene_geometry(f);
     CHECK(gf.prototype_count() == 1);
@@ -361,7 +361,7 @@ TEST_CASE("scene: memory grows with unique geometry (142 plants from 5 prototype
 
 TEST_CASE("scene: tiled ground mesh has no leaks at edges and vertices through the hierarchy", "[accel]") {
     // 150 x 150 quads of 0.5 m, two triangles each, shared vertices, UTM-sized coordinates.
-    io::SceneDescription d;
+    SceneDescription d;
     d.files = {"ground.obj"};
     const int n = 150;
     const Vec3d o{500000.0, 4000000.0, 120.0};
@@ -408,7 +408,7 @@ TEST_CASE("scene: axis-parallel rays on the planes of leaf boxes, outer mesh edg
     // grid line is on the far (or near) plane of the leaf boxes there, where (plane - org) * inf
     // is NaN in the node test. On the mesh's outer edges only the boxes on one side hold the
     // hit, so a NaN that drops the box loses it. Every sign of zero, every grid line.
-    io::SceneDescription d;
+    SceneDescription d;
     d.files = {"grid.obj"};
     const int n = 16;
     for (int j = 0; j <= n; ++j)
@@ -455,7 +455,7 @@ TEST_CASE("scene: axis-parallel rays on the planes of leaf boxes, outer mesh edg
 }
 
 TEST_CASE("scene: a negative t_min is raised to 0", "[accel]") {
-    io::SceneDescription d;
+    SceneDescription d;
     d.files = {"tri.obj"};
     d.vertices = {Vec3d(0, 0, 0), Vec3d(1, 0, 0), Vec3d(0, 1, 0), Vec3d(0, 0, 2), Vec3d(1, 0, 2), Vec3d(0, 1, 2)};
     d.triangles = {{{0, 1, 2}, {0, 0}}, {{3, 4, 5}, {0, 0}}};
@@ -545,9 +545,9 @@ TEST_CASE("scene: load errors carry file:line; dems are rejected", "[accel]") {
         CHECK_THROWS_WITH(build_scene_geometry(m.d), Catch::Contains("nested deeper than 8"));
     }
     {
-        io::SceneDescription d;
+        SceneDescription d;
         d.files = {"a.obj"};
-        io::DemDesc dem;
+        DemDesc dem;
         dem.loc = {0, 7};
         d.dems.push_back(dem);
         CHECK_THROWS_WITH(build_scene_geometry(d), Catch::Contains("a.obj:7:"));
@@ -556,7 +556,7 @@ TEST_CASE("scene: load errors carry file:line; dems are rejected", "[accel]") {
 
 TEST_CASE("scene: synthetic canopy (discs and triangles) equals brute force; planes outside the tree", "[accel]") {
     for (bool tri : {false, true}) {
-        io::SceneDescription d;
+        SceneDescription d;
         synthetic::CanopyParams p;
         p.tile_x = p.tile_y = 3;
         p.lai = 2;

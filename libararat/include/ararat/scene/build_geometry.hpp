@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// From a parsed scene (io::SceneDescription) to the traced SceneGeometry.
+/// From a parsed scene (SceneDescription) to the traced SceneGeometry.
 ///
 /// Groups and clones (FORMATS.md §1; semantics as documented in io/scene_reader.hpp):
 /// - A group's transform maps its contents into its parent's coordinates; a clone maps its
@@ -34,7 +34,7 @@
 #include "ararat/accel/executor.hpp"
 #include "ararat/core/error.hpp"
 #include "ararat/core/transform.hpp"
-#include "ararat/io/scene_description.hpp"
+#include "ararat/scene/scene_description.hpp"
 #include "ararat/scene/traceable.hpp"
 
 namespace ararat {
@@ -78,7 +78,7 @@ inline Vec3d transform_normal(const Transform& t, const Vec3d& n) { return t.app
 
 class GeometryPlanner {
 public:
-    explicit GeometryPlanner(const io::SceneDescription& d) : d_(d) {
+    explicit GeometryPlanner(const SceneDescription& d) : d_(d) {
         const std::size_t ng = d.groups.size();
         groups_.resize(ng);
         auto index = [&](const auto& v, auto member) {
@@ -108,19 +108,19 @@ public:
     struct PlacedInstance {
         std::uint32_t plan;
         Transform local_to_parent;  // child content frame -> this plan's frame (before centring)
-        io::SourceLoc loc;
+        SourceLoc loc;
     };
     struct Member {
         std::uint32_t group;
         Transform to_plan;  // group content frame -> plan frame (before centring)
     };
     struct Plan {
-        std::uint32_t group = io::kNone;  // kNone: the world plan
+        std::uint32_t group = kNone;  // kNone: the world plan
         std::vector<Member> members;
         std::vector<PlacedInstance> instances;
         bool done = false;
         int height = 0;
-        io::SourceLoc deepest;  // a clone on the deepest chain below
+        SourceLoc deepest;  // a clone on the deepest chain below
         Bbox3<double> box;      // approximate bounds (for centring), plan frame
         Vec3d centre{0, 0, 0};
         bool has_planes = false;  // here or below
@@ -130,12 +130,12 @@ public:
     /// Plans the world (index 0) and every prototype reachable from it; fills order_.
     void plan() {
         plans_.push_back(Plan{});
-        const io::GroupDesc& root = d_.groups[0];
+        const GroupDesc& root = d_.groups[0];
         place(0, 0, root.transform, root.loc);
         finish(0);
     }
 
-    const io::SceneDescription& d_;
+    const SceneDescription& d_;
     struct GroupPrims {
         std::vector<std::uint32_t> triangles, discs, spheres, cylinders, ellipsoids, spheroids, planes, clones;
         bool cloned = false;
@@ -151,10 +151,10 @@ public:
     std::vector<std::uint32_t> order_;  // plan indices, children first, world last
 
     std::string file0() const { return d_.files.empty() ? std::string("<scene>") : d_.files[0]; }
-    std::string where(const io::SourceLoc& l) const {
+    std::string where(const SourceLoc& l) const {
         return l.file < d_.files.size() ? d_.files[l.file] : file0();
     }
-    [[noreturn]] void fail(const io::SourceLoc& l, const std::string& msg) const {
+    [[noreturn]] void fail(const SourceLoc& l, const std::string& msg) const {
         throw GeometryError(where(l), int(l.line), msg);
     }
 
@@ -190,7 +190,7 @@ private:
     /// Group c's contents go into plan p with transform t (c content -> p frame): flattened,
     /// or as an instance of c's own prototype when c is cloned elsewhere or t cannot be
     /// absorbed by c's primitives.
-    void place(std::uint32_t p, std::uint32_t c, const Transform& t, const io::SourceLoc& loc) {
+    void place(std::uint32_t p, std::uint32_t c, const Transform& t, const SourceLoc& loc) {
         if (groups_[c].cloned || !representable(c, t)) {
             const std::uint32_t child = prototype_of(c, loc);
             plans_[p].instances.push_back({child, t, loc});
@@ -207,15 +207,15 @@ private:
             place(p, c, t * d_.groups[c].transform, d_.groups[c].loc);
         }
         for (std::uint32_t k : groups_[h].clones) {
-            const io::CloneDesc& cl = d_.clones[k];
+            const CloneDesc& cl = d_.clones[k];
             const std::uint32_t child = prototype_of(cl.target, cl.loc);
             plans_[p].instances.push_back({child, t * cl.transform * d_.groups[cl.target].transform, cl.loc});
         }
     }
 
-    std::uint32_t prototype_of(std::uint32_t g, const io::SourceLoc& loc) {
-        if (plan_of_group_.empty()) plan_of_group_.assign(d_.groups.size(), io::kNone);
-        if (plan_of_group_[g] != io::kNone) {
+    std::uint32_t prototype_of(std::uint32_t g, const SourceLoc& loc) {
+        if (plan_of_group_.empty()) plan_of_group_.assign(d_.groups.size(), kNone);
+        if (plan_of_group_[g] != kNone) {
             if (!plans_[plan_of_group_[g]].done)
                 fail(loc, "clone of group '" + d_.groups[g].name + "' inside itself (recursion)");
             return plan_of_group_[g];
@@ -258,10 +258,10 @@ private:
 /// Builds the traced geometry of a parsed scene (see the file comment). Hierarchies are built
 /// in parallel through exec. Throws ararat::GeometryError.
 template <class Exec = accel::SerialExecutor>
-SceneGeometry build_scene_geometry(const io::SceneDescription& d, const BuildSceneOptions& o = {},
+SceneGeometry build_scene_geometry(const SceneDescription& d, const BuildSceneOptions& o = {},
                                    const Exec& exec = {}) {
     if (!d.dems.empty()) {
-        const io::DemDesc& dem = d.dems[0];
+        const DemDesc& dem = d.dems[0];
         const std::string file = dem.loc.file < d.files.size() ? d.files[dem.loc.file] : "<scene>";
         throw GeometryError(file, int(dem.loc.line), "dem primitives are not supported yet");
     }
@@ -280,7 +280,7 @@ SceneGeometry build_scene_geometry(const io::SceneDescription& d, const BuildSce
     }
     const Vec3d offset = plans[0].centre;
     // Step 3: convert primitives into each prototype's centred frame, validating them.
-    auto vertex = [&](std::uint32_t i, const io::SourceLoc& loc) -> const Vec3d& {
+    auto vertex = [&](std::uint32_t i, const SourceLoc& loc) -> const Vec3d& {
         if (i >= d.vertices.size()) pl.fail(loc, "vertex index out of range");
         return d.vertices[i];
     };
@@ -293,7 +293,7 @@ SceneGeometry build_scene_geometry(const io::SceneDescription& d, const BuildSce
         const Transform to_centre = Transform::translate(-plan.centre);
         for (const auto& m : plan.members) {
             const auto& gp = pl.groups_[m.group];
-            const io::GroupDesc& gd = d.groups[m.group];
+            const GroupDesc& gd = d.groups[m.group];
             const Transform t = to_centre * m.to_plan;
             double s = 1;
             detail::is_similarity(t, s);
@@ -388,7 +388,7 @@ SceneGeometry build_scene_geometry(const io::SceneDescription& d, const BuildSce
         if (!plan.has_planes) continue;
         const Transform to_centre = Transform::translate(-plan.centre);
         for (const auto& m : plan.members) {
-            const io::GroupDesc& gd = d.groups[m.group];
+            const GroupDesc& gd = d.groups[m.group];
             const Transform t = f.to_world * to_centre * m.to_plan;
             for (auto i : pl.groups_[m.group].planes) {
                 const auto& x = d.planes[i];

@@ -2,7 +2,7 @@
 /// \file
 /// Synthetic test canopies (VALIDATION.md §2-4): leaves placed independently and uniformly in a
 /// box (a Poisson canopy; overlaps allowed), with a chosen leaf-angle distribution, as discs or
-/// triangles, into an io::SceneDescription (so they can be built directly or written to a file).
+/// triangles, into a SceneDescription (so they can be built directly or written to a file).
 #include <cmath>
 #include <cstdint>
 #include <ostream>
@@ -11,7 +11,7 @@
 #include "ararat/core/frame.hpp"
 #include "ararat/core/math.hpp"
 #include "ararat/core/rng.hpp"
-#include "ararat/io/scene_description.hpp"
+#include "ararat/scene/scene_description.hpp"
 
 namespace ararat::synthetic {
 
@@ -72,11 +72,11 @@ inline std::size_t leaf_count(const CanopyParams& p) {
 /// Appends a Poisson canopy to `d`: materials "leaf" (and "soil") must be defined by the caller's
 /// material library; they are created here as undefined names (MaterialDesc::defined = false)
 /// when missing. Returns the number of leaves added.
-inline std::size_t add_poisson_canopy(io::SceneDescription& d, const CanopyParams& p) {
+inline std::size_t add_poisson_canopy(SceneDescription& d, const CanopyParams& p) {
     auto material = [&](const std::string& name) {
         for (std::uint32_t i = 0; i < d.materials.size(); ++i)
             if (d.materials[i].name == name) return i;
-        io::MaterialDesc m;
+        MaterialDesc m;
         m.name = name;
         m.defined = false;
         d.materials.push_back(m);
@@ -120,11 +120,11 @@ inline std::size_t add_poisson_canopy(io::SceneDescription& d, const CanopyParam
 
 /// Writes discs, triangles and planes of group 0 as extended Wavefront text (no clones).
 /// mtllib is written when non-empty.
-inline void write_wavefront(const io::SceneDescription& d, std::ostream& os, const std::string& mtllib = "") {
+inline void write_wavefront(const SceneDescription& d, std::ostream& os, const std::string& mtllib = "") {
     os.precision(9);
     if (!mtllib.empty()) os << "mtllib " << mtllib << "\n";
     for (const Vec3d& v : d.vertices) os << "v " << v.x << ' ' << v.y << ' ' << v.z << "\n";
-    std::uint32_t current = io::kNone;
+    std::uint32_t current = kNone;
     auto use = [&](std::uint32_t m) {
         if (m != current) { os << "usemtl " << d.materials[m].name << "\n"; current = m; }
     };

@@ -1,0 +1,128 @@
+#pragma once
+/// \file
+/// A faithful, std-typed description of a scene: what the scene reader (io/scene_reader.hpp)
+/// produces from an extended-Wavefront scene (FORMATS.md §1) and its material libraries (§2),
+/// what synthetic canopies (scene/synthetic.hpp) are generated into, and what
+/// build_scene_geometry (scene/build_geometry.hpp) builds the traced scene from, before any
+/// acceleration structure exists. Geometry is kept in double precision and in file coordinates;
+/// the scene builder re-centres and converts it. Compact by design: a triangle is 3 vertex
+/// indices + material + group (20 bytes), a disc 2 indices + radius + material + group.
+///
+/// The type belongs to scene/ (namespace ararat), not to io/, so that scene/ depends only on
+/// the layers below it; io/scene_description.hpp gives the same types their io:: names.
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "ararat/core/spectrum.hpp"
+#include "ararat/core/transform.hpp"
+#include "ararat/core/vec.hpp"
+
+namespace ararat {
+
+inline constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+
+/// Where a statement came from: index into SceneDescription::files and 1-based line.
+struct SourceLoc {
+    std::uint32_t file = 0;
+    std::uint32_t line = 0;
+};
+
+/// Material and group indices on every primitive. material indexes SceneDescription::materials
+/// (the names used by `usemtl`; built-ins WHITE and TRANSPARENT are entries like any other).
+struct PrimTag {
+    std::uint32_t material = 0;
+    std::uint32_t group = 0;  ///< index into SceneDescription::groups (0 = the file's root)
+};
+
+struct TriangleDesc { std::uint32_t v[3]; PrimTag tag; };           ///< vertex indices (0-based)
+struct DiscDesc { std::uint32_t centre, normal; double radius; PrimTag tag; };
+struct SphereDesc { std::uint32_t centre; double radius; PrimTag tag; };
+/// `cyl` (open) and `ccyl` (capped): base and top vertices.
+struct CylinderDesc { std::uint32_t base, top; double radius; bool capped; PrimTag tag; };
+/// `ell b ax ay az`: b is the lowest point; centre = b + (0, 0, az).
+struct EllipsoidDesc { std::uint32_t base; Vec3d semi_axes; PrimTag tag; };
+/// `spheroid b t r`: axis from base b to tip t, equatorial radius r.
+struct SpheroidDesc { std::uint32_t base, tip; double radius; PrimTag tag; };
+/// `plane n p`: normal-direction vertex n, point vertex p.
+struct PlaneDesc { std::uint32_t normal, point; PrimTag tag; };
+/// `dem -filename FILE [-extent ex ey] [-origin x y [z]] [-v s]`: delegated to the DEM reader.
+struct DemDesc {
+    std::string filename;  ///< resolved path
+    double extent_x = 0, extent_y = 0;  ///< 0: not given
+    Vec3d origin{0, 0, 0};
+    double vertical_scale = 1.0;
+    PrimTag tag;
+    SourceLoc loc;
+};
+
+/// A `!{ ... !}` box. Group 0 is the implicit root of the top file.
+struct GroupDesc {
+    std::string name;                 ///< from `g NAME`; empty if unnamed
+    bool is_definition = false;       ///< `#define`: rendered only through clones
+    std::uint32_t parent = kNone;     ///< kNone for the root
+    Transform transform;              ///< `transformation_matrix` statements, composed in order
+    std::vector<std::uint32_t> children;  ///< sub-groups, in file order
+    SourceLoc loc;                    ///< where `!{` was
+};
+
+/// `clone tx ty tz [Rx a] [Ry a] [Rz a] [Transform m..] [a] NAME`, resolved at parse time.
+struct CloneDesc {
+    std::uint32_t target = kNone;     ///< group index being instanced
+    std::uint32_t group = 0;          ///< group in which the clone statement appears
+    Transform transform;              ///< prototype -> enclosing group coordinates
+    SourceLoc loc;
+};
+
+/// One material-library entry (FORMATS.md §2). Spectra are already read and tabulated.
+struct MaterialDesc {
+    enum class Kind { srm, transparent, mix, rpv, vpd, matmap, bump };
+    std::string name;
+    Kind kind = Kind::srm;
+    // srm: reflectance (and transmittance) over wavelength; a constant is a 1-point table.
+    Tabulated reflectance, transmittance;
+    double p_transmit = -1.0;  ///< P_T given in the matlib, or -1 (default tau/(rho+tau))
+    // mix: earlier materials (indices into SceneDescription::materials) and weights.
+    std::vector<std::uint32_t> components;
+    std::vector<double> weights;
+    // rpv: parameter spectra rho0, k, theta (HG asymmetry), rho_c.
+    Tabulated rpv_rho0, rpv_k, rpv_theta, rpv_rhoc;
+    // vpd: key=value pairs as written.
+    std::vector<std::pair<std::string, std::string>> params;
+    // matmap / bump: image file (resolved), DN -> material name lines, bump mode.
+    std::string image;
+    std::vector<std::pair<int, std::string>> dn_materials;
+    std::string bump_mode;  ///< "u", "v" or "uv"
+    bool defined = true;    ///< false for a name used by `usemtl` but not in any library
+    SourceLoc loc;
+};
+
+/// The parsed scene. Indices in primitives are 0-based into `vertices`.
+struct SceneDescription {
+    std::vector<std::string> files;   ///< every file read (objects, includes, matlibs)
+    std::vector<Vec3d> vertices;
+    std::vector<GroupDesc> groups{GroupDesc{}};
+    std::vector<CloneDesc> clones;
+    std::vector<MaterialDesc> materials;
+    std::vector<TriangleDesc> triangles;
+    std::vector<DiscDesc> discs;
+    std::vector<SphereDesc> spheres;
+    std::vector<CylinderDesc> cylinders;
+    std::vector<EllipsoidDesc> ellipsoids;
+    std::vector<SpheroidDesc> spheroids;
+    std::vector<PlaneDesc> planes;
+    std::vector<DemDesc> dems;
+    /// `!n idx nx ny nz` / `!local idx u v` per vertex (empty if the file has none; else one
+    /// entry per vertex, NaN where not given).
+    std::vector<Vec3d> vertex_normals;
+    std::vector<Vec2d> vertex_uv;
+    std::vector<std::string> warnings;  ///< "file:line: message" for ignored-but-harmless input
+
+    std::string location(const SourceLoc& l) const {
+        return (l.file < files.size() ? files[l.file] : std::string("?")) + ":" + std::to_string(l.line);
+    }
+};
+
+}  // namespace ararat
