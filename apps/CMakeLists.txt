@@ -1,6 +1,6 @@
 file(GLOB _app_src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(ararat ${_app_src})
-target_link_libraries(ararat PRIVATE ararat::core ${ARARAT_ADAPTERS} CLI11::CLI11 TBB::tbb
+target_link_libraries(ararat PRIVATE ararat::core ${ARARAT_ADAPTERS} ararat::bench CLI11::CLI11 TBB::tbb
                       nlohmann_json::nlohmann_json)
 target_compile_options(ararat PRIVATE ${ARARAT_WARNINGS})
 target_compile_definitions(ararat PRIVATE ARARAT_HAVE_HEAVY=$<BOOL:${ARARAT_WITH_HEAVY}>)

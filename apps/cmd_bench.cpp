@@ -28,25 +28,25 @@
 #include "ararat/scene/build_geometry.hpp"
 #include "ararat/scene/synthetic.hpp"
 #include "ararat/scene/traceable.hpp"
-#include "ararat/tools/bench_util.hpp"
-#include "ararat/tools/parallel_tbb.hpp"
 #include "ararat/tools/ray_file.hpp"
-#include "ararat/tools/ray_sets.hpp"
-#include "ararat/tools/trace_file_rays.hpp"
+#include "bench/bench_util.hpp"
+#include "bench/ray_sets.hpp"
+#include "bench/trace_file_rays.hpp"
 #include "commands.hpp"
+#include "parallel/parallel_tbb.hpp"
 
 namespace ararat::cli {
 namespace {
 
-using BenchTbbExecutor = TbbExecutor;  // ararat/tools/parallel_tbb.hpp
+using BenchTbbExecutor = TbbExecutor;  // parallel/parallel_tbb.hpp (ararat::parallel)
 
 using tools::FileHit;
 using tools::FileRay;
 
-using tools::RaySet;
+using bench::RaySet;
 
-using tools::median;
-using tools::process_cpu_seconds;
+using bench::median;
+using bench::process_cpu_seconds;
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -88,7 +88,7 @@ int run_bench(const BenchOptions& o, const GlobalOptions& g) {
         synthetic::write_wavefront(d, os);
     }
     auto emit = [](const nlohmann::json& j) { std::cout << j.dump() << std::endl; };
-    const std::vector<int> threads = tools::int_list(o.threads, "--threads");
+    const std::vector<int> threads = bench::int_list(o.threads, "--threads");
     const int reps = std::max(1, o.reps);
 
     // 2. Build: median over reps (at most 3 for large scenes), per thread count.
@@ -120,7 +120,7 @@ int run_bench(const BenchOptions& o, const GlobalOptions& g) {
     // 3. Ray sets: loaded, or generated over the finite box (file coordinates).
     std::vector<RaySet> sets;
     try {
-        sets = tools::ray_sets(o.raysets, o.load_rays, tools::file_box(geom), o.n_rays, o.seed);
+        sets = bench::ray_sets(o.raysets, o.load_rays, bench::file_box(geom), o.n_rays, o.seed);
     } catch (const Error& e) {
         throw Error(std::string("bench: ") + e.what());
     }
@@ -132,7 +132,7 @@ int run_bench(const BenchOptions& o, const GlobalOptions& g) {
     // 4. Trace: rays converted to traced coordinates once (not timed), then timed per thread
     //    count as the median of reps passes over all rays (chunks of 1024 through oneTBB).
     for (const RaySet& s : sets) {
-        const std::vector<Ray> rays = tools::traced_rays(geom, s.rays);
+        const std::vector<Ray> rays = bench::traced_rays(geom, s.rays);
         std::vector<FileHit> hits(rays.size());
         const bool occlusion = s.query == 1;
         for (int t : threads) {
@@ -142,7 +142,7 @@ int run_bench(const BenchOptions& o, const GlobalOptions& g) {
             for (int r = 0; r < reps; ++r) {
                 const double c0 = process_cpu_seconds();
                 const auto t0 = std::chrono::steady_clock::now();
-                arena.execute([&] { n_hit = tools::trace_all(geom, rays, occlusion, hits.data()); });
+                arena.execute([&] { n_hit = bench::trace_all(geom, rays, occlusion, hits.data()); });
                 times.push_back(seconds_since(t0));
                 cpu.push_back(process_cpu_seconds() - c0);
             }

@@ -12,6 +12,19 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND NOT ARARAT_CXX_VECTOR_ROUNDING_OK)
   target_compile_options(ararat_core INTERFACE -fno-tree-slp-vectorize)
 endif()
 
+# Internal header-only libraries: private headers under src/ shared by the adapters, apps and
+# tests, which may include third-party headers (no header under include/ does).
+# Consumers include them by folder ("parallel/parallel_tbb.hpp", "bench/ray_sets.hpp").
+#   ararat::parallel  the oneTBB accel::Executor and integrator ParallelFor (src/parallel)
+#   ararat::bench     the benchmark helpers of `ararat bench` and tests/bench (src/bench)
+add_library(ararat_parallel INTERFACE)
+add_library(ararat::parallel ALIAS ararat_parallel)
+target_include_directories(ararat_parallel INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(ararat_parallel INTERFACE ararat::core TBB::tbb)
+add_library(ararat_bench INTERFACE)
+add_library(ararat::bench ALIAS ararat_bench)
+target_link_libraries(ararat_bench INTERFACE ararat::parallel)
+
 # Adapter libraries: one per folder of src/, created when the folder has sources.
 #   ararat_adapter(<name> <folder> [deps...])  -> target ararat_<name>, alias ararat::<name>
 function(ararat_adapter name folder)
@@ -31,7 +44,7 @@ set(ARARAT_ADAPTERS "")
 # scene_io: the extended-Wavefront and material-library readers (std only).
 ararat_adapter(scene_io scene_io)
 # job: job loader (toml++), results writer (nlohmann-json), scene building, render loop (oneTBB).
-ararat_adapter(job job tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json TBB::tbb $<TARGET_NAME_IF_EXISTS:ararat_scene_io>
+ararat_adapter(job job tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json ararat::parallel $<TARGET_NAME_IF_EXISTS:ararat_scene_io>
                $<TARGET_NAME_IF_EXISTS:ararat_image>)
 if(ARARAT_WITH_HEAVY)
   find_package(OpenImageIO 2.4 REQUIRED CONFIG)

@@ -19,6 +19,7 @@ set(ARARAT_TEST_DEPS_job     ararat::job ararat::scene_io ararat::image)
 set(ARARAT_TEST_DEPS_render  ararat::job ararat::scene_io ararat::image)
 set(ARARAT_TEST_DEPS_image   ararat::image)
 set(ARARAT_TEST_DEPS_accel   ararat::scene_io)
+set(ARARAT_TEST_DEPS_bench   ararat::bench)
 
 function(ararat_test_folder folder label)
   file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/test_*.cpp)
@@ -40,7 +41,7 @@ function(ararat_test_folder folder label)
         list(APPEND _deps ${_d})
       endif()
     endforeach()
-    target_link_libraries(${_exe} PRIVATE Catch2::Catch2WithMain ararat::core ${_deps} TBB::tbb)
+    target_link_libraries(${_exe} PRIVATE Catch2::Catch2WithMain ararat::core ${_deps} ararat::parallel)
     target_compile_options(${_exe} PRIVATE ${ARARAT_WARNINGS})
     target_compile_definitions(${_exe} PRIVATE
       ARARAT_SOURCE_DIR="${CMAKE_SOURCE_DIR}" ARARAT_BINARY_DIR="${CMAKE_BINARY_DIR}"

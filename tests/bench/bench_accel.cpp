@@ -24,11 +24,11 @@
 #include "ararat/scene/build_geometry.hpp"
 #include "ararat/scene/synthetic.hpp"
 #include "ararat/scene/traceable.hpp"
-#include "ararat/tools/bench_util.hpp"
-#include "ararat/tools/parallel_tbb.hpp"
 #include "ararat/tools/ray_file.hpp"
-#include "ararat/tools/ray_sets.hpp"
-#include "ararat/tools/trace_file_rays.hpp"
+#include "bench/bench_util.hpp"
+#include "bench/ray_sets.hpp"
+#include "bench/trace_file_rays.hpp"
+#include "parallel/parallel_tbb.hpp"
 
 using namespace ararat;
 
@@ -47,7 +47,7 @@ Options parse(int argc, char** argv) {
     };
     auto count = [&](int& i) -> std::size_t {
         const std::string flag = argv[i], v = value(i);
-        const std::vector<int> x = tools::int_list(v, flag, 0);  // (0 and below become 0)
+        const std::vector<int> x = bench::int_list(v, flag, 0);  // (0 and below become 0)
         if (x.size() != 1 || x[0] == 0) throw Error("bench_accel: " + flag + " needs one positive integer");
         return std::size_t(x[0]);
     };
@@ -70,7 +70,7 @@ Options parse(int argc, char** argv) {
 struct Case {
     io::SceneDescription description;
     SceneGeometry geometry;
-    std::vector<tools::RaySet> sets;
+    std::vector<bench::RaySet> sets;
     std::vector<std::vector<Ray>> traced;  ///< per set, in traced coordinates
 };
 
@@ -89,8 +89,8 @@ void load(const Options& o) {
         synthetic::add_poisson_canopy(c.description, synthetic::bench_canopy(o.n, o.synthetic == "triangles"));
     }
     c.geometry = build_scene_geometry(c.description, {}, TbbExecutor{});
-    c.sets = tools::ray_sets(o.raysets, o.load_rays, tools::file_box(c.geometry), o.rays, 1);
-    for (const tools::RaySet& s : c.sets) c.traced.push_back(tools::traced_rays(c.geometry, s.rays));
+    c.sets = bench::ray_sets(o.raysets, o.load_rays, bench::file_box(c.geometry), o.rays, 1);
+    for (const bench::RaySet& s : c.sets) c.traced.push_back(bench::traced_rays(c.geometry, s.rays));
 }
 
 void bm_build(benchmark::State& state) {
@@ -114,7 +114,7 @@ void bm_trace(benchmark::State& state, std::size_t set) {
     const bool occlusion = c.sets[set].query == 1;
     tbb::task_arena arena(int(state.range(0)));
     std::size_t hits = 0;
-    for (auto _ : state) arena.execute([&] { hits = tools::trace_all(c.geometry, rays, occlusion); });
+    for (auto _ : state) arena.execute([&] { hits = bench::trace_all(c.geometry, rays, occlusion); });
     state.counters["rays"] =
         benchmark::Counter(double(rays.size()), benchmark::Counter::kIsIterationInvariantRate);
     state.counters["hit_frac"] = rays.empty() ? 0.0 : double(hits) / double(rays.size());

@@ -29,16 +29,16 @@
 #include <string>
 #include <vector>
 
-#include "ararat/tools/bench_util.hpp"
+#include "bench/bench_util.hpp"
 #include "embree_scene.hpp"
 
 namespace {
 
 using namespace yardstick;
 
-using ararat::tools::median;
-using ararat::tools::process_cpu_seconds;
-using ararat::tools::split_list;
+using ararat::bench::median;
+using ararat::bench::process_cpu_seconds;
+using ararat::bench::split_list;
 
 std::atomic<long long> g_bytes{0};
 bool monitor(void*, ssize_t bytes, bool) {
@@ -68,7 +68,7 @@ int main(int argc, char** argv) {
     const std::size_t n_tri = mesh.idx.size() / 3;
     std::vector<int> threads;
     try {
-        threads = ararat::tools::int_list(threads_s, "--threads");
+        threads = ararat::bench::int_list(threads_s, "--threads");
     } catch (const std::invalid_argument& e) {
         fail(e.what());
     }

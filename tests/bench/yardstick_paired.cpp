@@ -21,17 +21,17 @@
 
 #include "ararat/io/scene_reader.hpp"
 #include "ararat/scene/build_geometry.hpp"
-#include "ararat/tools/bench_util.hpp"
-#include "ararat/tools/parallel_tbb.hpp"
-#include "ararat/tools/trace_file_rays.hpp"
+#include "bench/bench_util.hpp"
+#include "bench/trace_file_rays.hpp"
 #include "embree_scene.hpp"
+#include "parallel/parallel_tbb.hpp"
 
 namespace {
 
 using namespace yardstick;
 
-using ararat::tools::quantile;
-using ararat::tools::thread_cpu_seconds;
+using ararat::bench::quantile;
+using ararat::bench::thread_cpu_seconds;
 
 bool agree(const FileHit& a, const FileHit& b, bool occlusion) {
     if (occlusion) return a.prim == b.prim;
@@ -76,17 +76,17 @@ int main(int argc, char** argv) {
     if (!dev) fail("rtcNewDevice failed");
     RTCScene scene = build_scene(dev, mesh, quality);
 
-    for (const std::string& name : ararat::tools::split_list(raysets)) {
+    for (const std::string& name : ararat::bench::split_list(raysets)) {
         std::uint32_t query = 0;
         std::vector<FileRay> frays;
         if (!ararat::tools::read_ray_file(load_rays + "/rays_" + name + ".bin", query, frays)) continue;
         const bool occlusion = query == 1;
-        const std::vector<ararat::Ray> rays = ararat::tools::traced_rays(geom, frays);
+        const std::vector<ararat::Ray> rays = ararat::bench::traced_rays(geom, frays);
         std::vector<FileHit> ours(rays.size()), theirs(rays.size());
         RTCIntersectContext ctx;
         rtcInitIntersectContext(&ctx);
         auto run_ours = [&](std::size_t b, std::size_t e) {
-            for (std::size_t i = b; i < e; ++i) ours[i] = ararat::tools::trace_file_ray(geom, rays[i], occlusion);
+            for (std::size_t i = b; i < e; ++i) ours[i] = ararat::bench::trace_file_ray(geom, rays[i], occlusion);
         };
         auto run_embree = [&](std::size_t b, std::size_t e) {
             for (std::size_t i = b; i < e; ++i) theirs[i] = trace_one(scene, ctx, mesh, frays[i], query);

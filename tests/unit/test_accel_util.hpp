@@ -13,7 +13,7 @@
 #include "ararat/core/rng.hpp"
 #include "ararat/geometry/disc.hpp"
 #include "ararat/geometry/sphere.hpp"
-#include "ararat/tools/parallel_tbb.hpp"
+#include "parallel/parallel_tbb.hpp"
 
 namespace ararat::accel_test {
 

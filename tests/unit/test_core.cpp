@@ -1,5 +1,4 @@
-// Unit tests of ararat/core: vectors, boxes, rays, frames, transforms, errors, spectra; and the
-// benchmark programs' list and quantile helpers (tools/bench_util.hpp).
+// Unit tests of ararat/core: vectors, boxes, rays, frames, transforms, errors, spectra.
 #include <cmath>
 #include <limits>
 
@@ -11,7 +10,6 @@
 #include "ararat/core/stats.hpp"
 #include "ararat/core/transform.hpp"
 #include "ararat/core/vec.hpp"
-#include "ararat/tools/bench_util.hpp"
 #include "catch.hpp"
 
 using namespace ararat;
@@ -208,18 +206,4 @@ TEST_CASE("running statistics: Welford and merge agree with two-pass", "[core]")
     CHECK(a.mean == Approx(mean));
     CHECK(a.variance() == Approx(var).epsilon(1e-9));
     CHECK(all.variance() == Approx(var).epsilon(1e-9));
-}
-
-TEST_CASE("bench helpers: comma lists of integers, quantiles", "[core]") {
-    using tools::int_list;
-    CHECK(int_list("1,2", "--threads") == std::vector<int>{1, 2});
-    CHECK(int_list("0,,4", "--threads") == std::vector<int>{1, 4});  // raised to lo, empty items skipped
-    for (const char* bad : {"x", "1,two", "2x", "1.5"}) {
-        INFO(bad);
-        CHECK_THROWS_WITH(int_list(bad, "--threads"), Catch::Contains("--threads"));
-    }
-    CHECK(tools::median({3, 1, 2}) == 2);
-    CHECK(tools::median({4, 1, 2, 3}) == 2.5);
-    CHECK(tools::quantile({0, 10}, 0.25) == 2.5);
-    CHECK(tools::quantile({}, 0.5) == 0);
 }

@@ -18,7 +18,7 @@
 #include "ararat/integrator/render.hpp"
 #include "ararat/io/results.hpp"
 #include "ararat/io/scene_reader.hpp"
-#include "ararat/tools/parallel_tbb.hpp"
+#include "parallel/parallel_tbb.hpp"
 #include "ray_recorder.hpp"
 #include "scene_adapter.hpp"
 #include "spectra_files.hpp"

@@ -7,7 +7,7 @@
 #include "ararat/io/scene_description.hpp"
 #include "ararat/scene/build_geometry.hpp"
 #include "ararat/scene/traceable.hpp"
-#include "ararat/tools/parallel_tbb.hpp"
+#include "parallel/parallel_tbb.hpp"
 
 namespace ararat::io {
 

@@ -2,7 +2,8 @@
 /// \file
 /// The parallelism the hierarchy builders need, injected by the caller so that accel/ stays
 /// std-only. An executor runs two callables, possibly concurrently, and a loop over index
-/// ranges. A oneTBB executor lives with the programs that link oneTBB (apps/, tests/), e.g.
+/// ranges. The oneTBB one is ararat::TbbExecutor in libararat/src/parallel/parallel_tbb.hpp, a
+/// private header (target ararat::parallel) of the adapters, apps and tests; in short:
 ///
 ///     struct TbbExecutor {
 ///         template <class F, class G> void parallel_invoke(F&& f, G&& g) const {

@@ -16,10 +16,12 @@
 #include "ararat/core/math.hpp"
 #include "ararat/core/rng.hpp"
 #include "ararat/core/vec.hpp"
-#include "ararat/tools/bench_util.hpp"
 #include "ararat/tools/ray_file.hpp"
+#include "bench/bench_util.hpp"
 
-namespace ararat::tools {
+namespace ararat::bench {
+
+using tools::FileRay;
 
 struct RaySet {
     std::string name;
@@ -73,7 +75,7 @@ inline std::vector<RaySet> ray_sets(const std::string& names, const std::string&
     for (const std::string& name : split_list(names)) {
         RaySet s;
         if (!load_dir.empty()) {
-            if (!read_ray_file(load_dir + "/rays_" + name + ".bin", s.query, s.rays)) continue;
+            if (!tools::read_ray_file(load_dir + "/rays_" + name + ".bin", s.query, s.rays)) continue;
             s.name = name;
         } else {
             if (b.empty()) throw Error("the scene has no finite geometry to aim rays at");
@@ -84,4 +86,4 @@ inline std::vector<RaySet> ray_sets(const std::string& names, const std::string&
     return out;
 }
 
-}  // namespace ararat::tools
+}  // namespace ararat::bench

@@ -2,7 +2,8 @@
 /// \file
 /// File rays (ararat/tools/ray_file.hpp) through a SceneGeometry: conversion to traced
 /// coordinates and one query per ray, as `ararat bench` and the paired Embree yardstick
-/// (tests/bench/yardstick_paired.cpp) time them.
+/// (tests/bench/yardstick_paired.cpp) time them. Benchmark code (internal library ararat::bench);
+/// trace_all runs on oneTBB.
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -14,7 +15,10 @@
 #include "ararat/scene/traceable.hpp"
 #include "ararat/tools/ray_file.hpp"
 
-namespace ararat::tools {
+namespace ararat::bench {
+
+using tools::FileHit;
+using tools::FileRay;
 
 /// The rays in the geometry's traced coordinates (file coordinates minus geom.offset()).
 inline std::vector<Ray> traced_rays(const SceneGeometry& geom, const std::vector<FileRay>& in) {
@@ -73,4 +77,4 @@ inline std::size_t trace_all(const SceneGeometry& geom, const std::vector<Ray>& 
     return n_hit;
 }
 
-}  // namespace ararat::tools
+}  // namespace ararat::bench

@@ -1,7 +1,9 @@
 #pragma once
 /// \file
 /// Small helpers shared by the benchmark programs (`ararat bench`, tests/bench/yardstick_*):
-/// comma lists, medians and quantiles, CPU clocks.
+/// comma lists, medians and quantiles, CPU clocks. Benchmark code, in the internal library
+/// ararat::bench (libararat/src/bench) rather than the public headers: the clocks are POSIX
+/// (clock_gettime).
 #include <time.h>
 
 #include <algorithm>
@@ -11,7 +13,7 @@
 #include <string>
 #include <vector>
 
-namespace ararat::tools {
+namespace ararat::bench {
 
 /// "a,b,,c" -> {"a", "b", "c"}.
 inline std::vector<std::string> split_list(const std::string& s) {
@@ -66,4 +68,4 @@ inline double thread_cpu_seconds() {
     return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
 }
 
-}  // namespace ararat::tools
+}  // namespace ararat::bench

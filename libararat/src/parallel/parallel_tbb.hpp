@@ -1,8 +1,9 @@
 #pragma once
 /// \file
-/// oneTBB implementations of the two parallelism hooks of the std-only headers: the
+/// oneTBB implementations of the two parallelism hooks of the std-only public headers: the
 /// accel::Executor concept (hierarchy builds) and integrator ParallelFor (render loops).
-/// For .cpp files and programs that link TBB::tbb; std-only headers never include this.
+/// A private header of the library's adapters (target ararat::parallel, which links TBB::tbb),
+/// for src/job, apps and tests: no header under libararat/include includes it.
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
