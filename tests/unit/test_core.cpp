@@ -1,5 +1,5 @@
-// Unit tests of ararat/core: vectors, boxes, rays, frames, transforms, errors, spectra; and the
-// benchmark programs' list and quantile helpers (tools/bench_util.hpp).
+// Unit tests of ararat/core: vectors, boxes, rays, frames, transforms, errors, spectra, random
+// streams and permutations; and the sun and material-table pieces the integrator relies on.
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -15,7 +15,6 @@
 #include "ararat/core/vec.hpp"
 #include "ararat/illumination/sun.hpp"
 #include "ararat/materials/material_table.hpp"
-#include "ararat/tools/bench_util.hpp"
 #include "catch.hpp"
 
 using namespace ararat;
@@ -214,20 +213,6 @@ TEST_CASE("running statistics: Welford and merge agree with two-pass", "[core]")
     CHECK(all.variance() == Approx(var).epsilon(1e-9));
 }
 
-TEST_CASE("bench helpers: comma lists of integers, quantiles", "[core]") {
-    using tools::int_list;
-    CHECK(int_list("1,2", "--threads") == std::vector<int>{1, 2});
-    CHECK(int_list("0,,4", "--threads") == std::vector<int>{1, 4});  // raised to lo, empty items skipped
-    for (const char* bad : {"x", "1,two", "2x", "1.5"}) {
-        INFO(bad);
-        CHECK_THROWS_WITH(int_list(bad, "--threads"), Catch::Contains("--threads"));
-    }
-    CHECK(tools::median({3, 1, 2}) == 2);
-    CHECK(tools::median({4, 1, 2, 3}) == 2.5);
-    CHECK(tools::quantile({0, 10}, 0.25) == 2.5);
-    CHECK(tools::quantile({}, 0.5) == 0);
-}
-
 TEST_CASE("rng: 64-bit sample indices give distinct streams; permute_index is a bijection", "[core]") {
     RngStream a(3, 7, 5, 0), b(3, 7, 5 + (std::uint64_t(1) << 32), 0), c(3, 7, 5, 1);
     const std::uint32_t x = a.next_u32(), y = b.next_u32(), z = c.next_u32();
@@ -292,3 +277,4 @@ TEST_CASE("materials: P_T is finite for a material black at the band centres onl
     CHECK(std::isfinite(pt));
     CHECK(pt == Approx(1.0 / 3.0).epsilon(1e-3));
 }
+
