@@ -1,10 +1,4 @@
 // run_job: job -> scene -> materials, bands, illumination, sensor -> render -> results.
-#if __has_include("ararat_git_commit.h")
-#include "ararat_git_commit.h"  // generated at build time (cmake/git_commit.cmake)
-#endif
-#ifndef ARARAT_GIT_COMMIT
-#define ARARAT_GIT_COMMIT ""
-#endif
 #include <tbb/global_control.h>
 #include <tbb/task_arena.h>
 
@@ -31,6 +25,7 @@
 #include "spectra_files.hpp"
 
 namespace ararat::io {
+const char* build_commit();  // build_info.cpp
 namespace {
 
 Tabulated spectrum(const SpectrumSpec& s) {
@@ -341,7 +336,7 @@ RunResult run_job(const JobSpec& job, const RunOptions& opt) {
     RunResult res;
     res.version = kVersion;
     res.provenance.version = kVersion;
-    res.provenance.commit = ARARAT_GIT_COMMIT;
+    res.provenance.commit = build_commit();
     res.provenance.date_utc = utc_now_iso();
     res.provenance.host = host_name();
     res.provenance.command_line = opt.command_line;
