@@ -1,5 +1,6 @@
-# ararat::core — header-only, std-only: everything under include/ararat except io/image/tools
-# adapters' implementations (which live in src/ and link their heavy dependencies PRIVATE).
+# ararat::core — the public headers (std-only): everything under include/ararat; the io/ image/
+# tools/ adapters' implementations live in src/ and link their heavy dependencies PRIVATE.
+# It links ararat_platform (below) for the operating-system calls that the headers declare.
 add_library(ararat_core INTERFACE)
 add_library(ararat::core ALIAS ararat_core)
 target_include_directories(ararat_core INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -11,6 +12,16 @@ endif()
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND NOT ARARAT_CXX_VECTOR_ROUNDING_OK)
   target_compile_options(ararat_core INTERFACE -fno-tree-slp-vectorize)
 endif()
+
+# ararat_platform: the operating-system calls behind plain functions that the std-only headers
+# declare (src/platform: huge-page allocation for accel/huge_pages.hpp). Linked by ararat::core,
+# so that every user of the headers gets it.
+add_library(ararat_platform STATIC ${CMAKE_CURRENT_SOURCE_DIR}/src/platform/huge_pages.cpp)
+target_include_directories(ararat_platform PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_features(ararat_platform PRIVATE cxx_std_20)
+target_compile_options(ararat_platform PRIVATE ${ARARAT_WARNINGS})
+set_target_properties(ararat_platform PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_link_libraries(ararat_core INTERFACE ararat_platform)
 
 # Internal header-only libraries: private headers under src/ shared by the adapters, apps and
 # tests, which may include third-party headers (no header under include/ does).

@@ -22,8 +22,8 @@
 #include "ararat/accel/bvh_builder.hpp"
 #include "ararat/accel/bvh_node.hpp"
 #include "ararat/accel/executor.hpp"
+#include "ararat/accel/huge_pages.hpp"
 #include "ararat/core/bbox.hpp"
-#include "ararat/core/huge_pages.hpp"
 #include "ararat/core/ray.hpp"
 
 namespace ararat::accel {
@@ -209,7 +209,7 @@ private:
         return std::uint32_t(nodes_.size() - 1);
     }
 
-    HugeVector<BvhNode> nodes_;  ///< large trees on huge pages (core/huge_pages.hpp)
+    HugeVector<BvhNode> nodes_;  ///< large trees on huge pages (accel/huge_pages.hpp)
     std::vector<std::uint32_t> prim_index_;
     std::size_t prim_count_ = 0;  ///< kept when renumber_leaves drops prim_index_
     Bbox3<Real> bounds_;

@@ -17,8 +17,8 @@
 
 #include "ararat/accel/bvh.hpp"
 #include "ararat/accel/executor.hpp"
+#include "ararat/accel/huge_pages.hpp"
 #include "ararat/accel/instance.hpp"
-#include "ararat/core/huge_pages.hpp"
 #include "ararat/core/bbox.hpp"
 #include "ararat/core/ray.hpp"
 #include "ararat/core/transform.hpp"
@@ -68,7 +68,7 @@ struct Prototype {
     /// leaves does not cost the leaves their packets.
     enum class Packing : std::uint8_t { none, triangles, discs, mixed };
     Packing packing = Packing::none;
-    HugeVector<TriangleBlock> triangle_blocks;  ///< large ones on huge pages (core/huge_pages.hpp)
+    HugeVector<TriangleBlock> triangle_blocks;  ///< large ones on huge pages (accel/huge_pages.hpp)
     HugeVector<DiscBlock> disc_blocks;
     std::size_t packet_bytes() const {
         return triangle_blocks.capacity() * sizeof(TriangleBlock) + disc_blocks.capacity() * sizeof(DiscBlock);
