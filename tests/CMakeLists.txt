@@ -78,6 +78,16 @@ add_test(NAME unit.headers_self_contained
          COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target ararat_header_check)
 set_tests_properties(unit.headers_self_contained PROPERTIES LABELS unit)
 
+# Header layering: every #include of every public header is a C++ standard library header or an
+# "ararat/<layer>/..." header that the layer may see (tests/architecture/layers.txt holds the
+# rules). The build above cannot tell: /usr/include, where oneTBB and POSIX headers live, is on
+# the compiler's default search path.
+add_test(NAME unit.header_layers
+         COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR}
+                 -DRULES=${CMAKE_CURRENT_SOURCE_DIR}/architecture/layers.txt
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_layers.cmake)
+set_tests_properties(unit.header_layers PROPERTIES LABELS unit)
+
 # CLI smoke tests.
 add_test(NAME unit.cli_version COMMAND $<TARGET_FILE:ararat> --version)
 set_tests_properties(unit.cli_version PROPERTIES LABELS unit
