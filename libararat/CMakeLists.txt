@@ -59,7 +59,7 @@ ararat_adapter(job job tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json a
                $<TARGET_NAME_IF_EXISTS:ararat_image>)
 if(ARARAT_WITH_HEAVY)
   find_package(OpenImageIO 2.4 REQUIRED CONFIG)
-  # Debian's OIIO targets list /usr/include/opencv4, which does not exist (RECIPE §3).
+  # Debian's OIIO targets list /usr/include/opencv4, which does not exist (docs/build.md).
   foreach(_p INTERFACE_INCLUDE_DIRECTORIES INTERFACE_SYSTEM_INCLUDE_DIRECTORIES)
     get_target_property(_v OpenImageIO::OpenImageIO ${_p})
     if(_v)

@@ -1,4 +1,4 @@
-# Catch2: v3 if installed (bookworm-backports), else Debian's v2 (RECIPE §5).
+# Catch2: v3 if installed (bookworm-backports), else Debian's v2 (docs/build.md).
 find_package(Catch2 3 QUIET CONFIG)
 if(NOT Catch2_FOUND)
   find_package(Catch2 2.13 REQUIRED CONFIG)
@@ -94,7 +94,7 @@ set_tests_properties(unit.cli_version PROPERTIES LABELS unit
                      PASS_REGULAR_EXPRESSION "^ararat ${PROJECT_VERSION}")
 add_test(NAME unit.cli_help COMMAND $<TARGET_FILE:ararat> --help)
 set_tests_properties(unit.cli_help PROPERTIES LABELS unit PASS_REGULAR_EXPRESSION "Usage: ararat")
-# usage errors exit with status 2 (DESIGN §4)
+# usage errors exit with status 2 (docs/architecture.md)
 add_test(NAME unit.cli_usage_error
          COMMAND sh -c "\"$0\" --no-such-flag 2>/dev/null; test $? -eq 2" $<TARGET_FILE:ararat>)
 set_tests_properties(unit.cli_usage_error PROPERTIES LABELS unit)

@@ -1,6 +1,6 @@
 #pragma once
 // Statistical helpers for tests: chi-square goodness of fit with pooling of low-count cells
-// and a Sidak-corrected threshold (pbrt-v4 / Mitsuba style), and normal quantiles.
+// and a Sidak-corrected threshold (pbrt-v4 / Mitsuba style).
 #include <algorithm>
 #include <cmath>
 #include <cstddef>

@@ -3,7 +3,7 @@ set(PYBIND11_FINDPYTHON ON)
 find_package(Python 3.11 REQUIRED COMPONENTS Interpreter Development.Module)
 find_package(pybind11 CONFIG REQUIRED)
 file(GLOB _bind_src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-# NO_EXTRAS: no -flto (RECIPE pitfall 14: ~6 s of serial LTO link for no measured gain here).
+# NO_EXTRAS: no -flto (docs/build.md: ~6 s of serial LTO link for no measured gain here).
 pybind11_add_module(_ararat MODULE NO_EXTRAS ${_bind_src})
 target_link_libraries(_ararat PRIVATE ararat::core ${ARARAT_ADAPTERS} TBB::tbb)
 target_compile_options(_ararat PRIVATE ${ARARAT_WARNINGS})

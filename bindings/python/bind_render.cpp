@@ -108,7 +108,7 @@ void bind_render(py::module_& m) {
         .def_readwrite("value", &io::SpectrumSpec::value)
         .def_readwrite("file", &io::SpectrumSpec::file);
     py::class_<J> job(m, "Job",
-                      "A job (FORMATS.md §3): load one with load_job(path), or build one field by field:\n"
+                      "A job (docs/job.md): load one with load_job(path), or build one field by field:\n"
                       "  job = ararat.Job(); job.scene.objects = 'canopy.obj'; job.spectral.bands_nm = [650]");
     py::class_<J::Scene>(job, "Scene")
         .def_readwrite("objects", &J::Scene::objects)

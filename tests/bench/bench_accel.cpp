@@ -1,6 +1,6 @@
-// Acceleration throughput as a google-benchmark program (issue 4; `ararat bench` prints the
-// same measurements as JSON lines for scripts, this one is for google-benchmark's tooling:
-// --benchmark_filter, --benchmark_repetitions, --benchmark_format=json, ...):
+// Acceleration throughput as a google-benchmark program (tests/bench/README.md; `ararat bench`
+// prints the same measurements as JSON lines for scripts, this one is for google-benchmark's
+// tooling: --benchmark_filter, --benchmark_repetitions, --benchmark_format=json, ...):
 //   build/bench/bench_accel [SCENE | --obj FILE | --synthetic triangles|discs] [--n N]
 //                           [--load-rays DIR] [--rays N] [--raysets nadir,incoherent,shadow]
 //                           [--benchmark_...]

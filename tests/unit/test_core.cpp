@@ -20,7 +20,7 @@ TEST_CASE("vec: products and direction convention", "[core]") {
     CHECK(cross(a, b) == Vec3d{-3, 6, -3});
     CHECK(cross(Vec3d{1, 0, 0}, Vec3d{0, 1, 0}) == Vec3d{0, 0, 1});
     CHECK(max_dimension(Vec3d{1, 7, 3}) == 1);
-    // DESIGN §5: azimuth clockwise from north (+y); east (+x) is azimuth 90.
+    // docs/physics.md: azimuth clockwise from north (+y); east (+x) is azimuth 90.
     const Vec3d east = direction_from_angles(radians(90), radians(90));
     CHECK(east.x == Approx(1.0));
     CHECK(std::abs(east.y) < 1e-15);

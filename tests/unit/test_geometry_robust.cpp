@@ -1,5 +1,5 @@
-// Numerical hard cases of VALIDATION.md for the primitives: secondary rays leaving a surface via
-// offset_ray_origin never re-hit it spuriously (checked against long-double references), a
+// Numerical hard cases for the primitives (docs/validation.md): secondary rays leaving a surface
+// via offset_ray_origin never re-hit it spuriously (checked against long-double references), a
 // watertight tiled ground and a closed mesh never leak at vertices/edges (also far from the
 // origin), grazing rays, very thin cylinders, very large spheres, far-from-origin primitives.
 #include <cmath>

@@ -1,4 +1,4 @@
-// Scene reader: one test per keyword and per semantic rule of FORMATS.md §1.
+// Scene reader: one test per keyword and per semantic rule of docs/scene-format.md.
 #include <cmath>
 #include <cstdlib>
 #include <sstream>

@@ -1,4 +1,4 @@
-// Material library reader (FORMATS.md §2): every keyword, file resolution, the real spectra.
+// Material library reader (docs/scene-format.md): every keyword, file resolution, the real spectra.
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>

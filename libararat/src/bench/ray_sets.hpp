@@ -1,9 +1,9 @@
 #pragma once
 /// \file
-/// The benchmark ray sets (issue 4), generated over a scene's finite box in file coordinates:
-/// nadir = orthographic grid looking down; incoherent = uniform origins in the box, uniform
-/// directions; shadow = uniform origins towards a sun at zenith 30 deg, azimuth 45 deg, for the
-/// occlusion query. Used by `ararat bench` and tests/bench/bench_accel.cpp.
+/// The benchmark ray sets, generated over a scene's finite box in file coordinates: nadir =
+/// orthographic grid looking down; incoherent = uniform origins in the box, uniform directions;
+/// shadow = uniform origins towards a sun at zenith 30 deg, azimuth 45 deg, for the occlusion
+/// query. Used by `ararat bench` and tests/bench/bench_accel.cpp.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>

@@ -1,4 +1,4 @@
-// OpenImageIO adapter (RECIPE.md §7: EXR and TIFF take N float channels; TIFF needs
+// OpenImageIO adapter (docs/build.md: EXR and TIFF take N float channels; TIFF needs
 // alpha_channel = -1 and loses channel names).
 #include "ararat/image/image_io.hpp"
 

@@ -1,5 +1,5 @@
-// Material library reader (FORMATS.md §2): srm, transparent, mix, rpv (both forms), vpd, matmap,
-// bump; plus a minimal Wavefront MTL reading for plain OBJ files (newmtl / Kd).
+// Material library reader (docs/scene-format.md): srm, transparent, mix, rpv (both forms), vpd,
+// matmap, bump; plus a minimal Wavefront MTL reading for plain OBJ files (newmtl / Kd).
 #include <algorithm>
 #include <string>
 #include <string_view>

@@ -1,4 +1,4 @@
-// Reader of the ARARAT/librat extended Wavefront dialect (FORMATS.md §1) and plain OBJ.
+// Reader of the ARARAT/librat extended Wavefront dialect (docs/scene-format.md) and plain OBJ.
 // One pass over the whole file held in memory: lines and tokens are string_views, numbers go
 // through std::from_chars; nothing is allocated per statement on the common paths (v, f, disc).
 #include <algorithm>

@@ -180,12 +180,11 @@ private:
     /// lines from the start of its payload at leaf_base + first * leaf_stride (which cover a
     /// 160-byte triangle packet wherever it starts). A leaf without known payload memory gets
     /// leaf_base = the root node and stride 0 (in cache). (GCC compiles the select as a branch,
-    /// which follows the traversal's own is_leaf test; a forced arithmetic select measured the
-    /// same in the fourth session and slower in the fifth, 0.76-0.77 against 0.80 paired at 10^4
-    /// incoherent.) Done for every child entered, the nearest too, which the next iteration tests at
-    /// once: its lines are then requested together, the child-reference line included, instead
-    /// of that line after the slab test (1.03-1.12x at 10^5-10^6 triangles, paired yardstick).
-    /// Prefetching the leaf packets too gave 1.2-1.5x at 10^6 triangles, 1.03-1.08x at 10^4-10^5.
+    /// which follows the traversal's own is_leaf test; an arithmetic select is not faster.) Done
+    /// for every child entered, the nearest too, which the next iteration tests at once: its
+    /// lines are then requested together, the child-reference line included, instead of that
+    /// line after the slab test. What the node and leaf prefetches gain at 10^4-10^6 triangles
+    /// is in tests/bench/README.md.
     [[gnu::always_inline]] static void prefetch_child(NodeRef r, const BvhNode* nodes, const char* leaf_base,
                                                       std::size_t leaf_stride) {
         // Integer addresses, no pointer arithmetic: the unselected one, and the lines past the
@@ -297,7 +296,8 @@ inline int Bvh::collapse(const std::vector<detail::BinaryNode>& bin, std::uint32
 /// of a node at once; go to the nearest entered child, push the others farthest-first with
 /// their entry distances; on pop, skip entries that start beyond the closest hit so far.
 /// Leaves appear among the children, so primitive boxes are ordered the same way. Any-hit
-/// queries order nothing (nearest-first measured slower for shadow rays): any hit ends them.
+/// queries order nothing: any hit ends them, and nearest-first ordering costs shadow rays more
+/// than it saves (tests/bench/README.md).
 template <bool Closest, class Leaf>
 bool Bvh::traverse(Ray& ray, Leaf& leaf, const LeafMemory& leaf_memory) const {
     if (nodes_.empty()) return false;
@@ -314,8 +314,8 @@ bool Bvh::traverse(Ray& ray, Leaf& leaf, const LeafMemory& leaf_memory) const {
     }
     // Stack entries are one 64-bit word: the entry distance's bits (a float >= +0, which
     // orders as the float does) above the node reference; one store per push and one load per
-    // pop, and the sort moves whole words (a {ref, float} pair was written as two 4-byte
-    // stores and moved as 8 bytes, which the store buffer cannot forward; same speed measured).
+    // pop, and the sort moves whole words (a {ref, float} pair is written as two 4-byte stores
+    // and moved as 8 bytes, which the store buffer cannot forward; not slower, and simpler).
     using Entry = std::uint64_t;
     auto entry = [](NodeRef r, std::int32_t dist_bits) __attribute__((always_inline)) {
         return (Entry(std::uint32_t(dist_bits)) << 32) | r;

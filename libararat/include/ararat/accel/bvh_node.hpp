@@ -19,9 +19,9 @@
 
 namespace ararat::accel {
 
-/// Children per node. 8 = one AVX register of floats (SSE-only builds split it in two);
-/// with packet leaves 8 beat 4 by 1.2-1.4x on 10^4..10^5 triangles and equalled it on 10^6
-/// (tests/bench/README.md), as in Embree's choice of BVH8 on AVX machines.
+/// Children per node. 8 = one AVX register of floats (SSE-only builds split it in two), as in
+/// Embree's choice of BVH8 on AVX machines; with packet leaves 8 is faster than 4 up to 10^5
+/// triangles and as fast at 10^6 (tests/bench/README.md).
 inline constexpr int kBvhWidth = 8;
 
 /// kBvhWidth lanes of T (see ararat/core/simd.hpp).
@@ -48,10 +48,10 @@ enum BoundsRow : int { kLoX = 0, kHiX, kLoY, kHiY, kLoZ, kHiZ };
 /// kBvhWidth children with their boxes in float, one row per box plane (the builder's boxes
 /// exactly: no rounding, so nothing can be lost). Unused slots have the inverted box
 /// lo = +inf, hi = -inf (no ray enters it) and the reference kEmptySlot. (6 x 8 + 8) x 4 =
-/// 224 bytes, padded to four cache lines. These replaced quantised 8-bit planes (after Ylitie
-/// et al. 2017): once leaves hold packets of four triangles the nodes are few, and float
-/// nodes measured faster at 10^4..10^6 triangles (no dequantisation in the latency chain of
-/// each node visit; tests/bench/README.md).
+/// 224 bytes, padded to four cache lines. Float rather than quantised 8-bit planes (after
+/// Ylitie et al. 2017): once leaves hold packets of four triangles the nodes are few, and a
+/// float node has no dequantisation in the latency chain of each visit, so it is the faster
+/// at 10^4..10^6 triangles (tests/bench/README.md).
 struct alignas(64) BvhNode {
     Real b[6][kBvhWidth];
     NodeRef child[kBvhWidth];

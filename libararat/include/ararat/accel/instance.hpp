@@ -1,9 +1,9 @@
 #pragma once
 /// \file
-/// Clones as instances (DESIGN §3 "clones are data"; tinybvh-style plain data): a prototype
-/// index, the transform both ways in tracing precision, and the world box. Rays move into
-/// prototype space; the direction is *not* renormalised, so the ray parameter t means the same
-/// point in both spaces and hits from different instances compare directly.
+/// Clones as instances (clones are data, docs/architecture.md; tinybvh-style plain data): a
+/// prototype index, the transform both ways in tracing precision, and the world box. Rays move
+/// into prototype space; the direction is *not* renormalised, so the ray parameter t means the
+/// same point in both spaces and hits from different instances compare directly.
 #include <cmath>
 #include <cstdint>
 

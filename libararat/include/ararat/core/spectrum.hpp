@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// Wavebands and spectral ray bundles. One geometric path carries all N bands (DESIGN §1).
+/// Wavebands and spectral ray bundles. One geometric path carries all N bands (docs/physics.md).
 /// N is chosen at run time when the scene loads (1 <= N <= kMaxBands); a bundle is a fixed-size
 /// value type, so the hot path never allocates.
 #include <algorithm>

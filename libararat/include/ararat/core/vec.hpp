@@ -86,7 +86,8 @@ template <class T> inline bool is_finite(Vec3<T> a) {
 /// Reflect v about the unit normal n (v points away from the surface).
 template <class T> constexpr Vec3<T> reflect(Vec3<T> v, Vec3<T> n) { return T(2) * dot(v, n) * n - v; }
 
-/// Unit vector of zenith theta (from +z) and azimuth phi clockwise from north (+y), DESIGN §5.
+/// Unit vector of zenith theta (from +z) and azimuth phi clockwise from north (+y), as in
+/// docs/physics.md.
 inline Vec3d direction_from_angles(double zenith_rad, double azimuth_rad) {
     const double st = std::sin(zenith_rad);
     return {st * std::sin(azimuth_rad), st * std::cos(azimuth_rad), std::cos(zenith_rad)};

@@ -67,8 +67,8 @@ struct Triangle {
             // Permute so that the largest direction component is z (max_dimension's choice,
             // ties included); swap x and y when dir.z < 0 to keep the winding. Written without
             // branches: for incoherent rays each of these choices is a coin toss, and GCC
-            // makes the nested ?: of max_dimension and Vec3's operator[] branches (1.7
-            // mispredictions per incoherent ray in valgrind's model).
+            // makes the nested ?: of max_dimension and Vec3's operator[] branches (their
+            // mispredictions are counted in tests/bench/README.md).
             const Real d[3] = {r.dir.x, r.dir.y, r.dir.z};
             const Real ax = std::abs(d[0]), ay = std::abs(d[1]), az = std::abs(d[2]);
             const int x_gt_y = ax > ay, x_gt_z = ax > az, y_gt_z = ay > az;

@@ -47,7 +47,7 @@ struct JobSpec {
         std::vector<double> view_zenith_deg{0.0};
         std::vector<double> view_azimuth_deg{0.0};
         std::optional<std::array<double, 4>> target;  ///< default: the tile / scene xy bounds
-        std::optional<double> reference_z;           ///< default: the ground (lowest plane or bounds)
+        std::optional<double> reference_z;           ///< default: highest horizontal plane, else bounds
         // perspective
         std::array<double, 3> position{0, 0, 10};
         std::array<double, 3> look_at{0, 0, 0};

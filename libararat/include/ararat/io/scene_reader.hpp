@@ -1,14 +1,14 @@
 #pragma once
 /// \file
-/// Reader for the ARARAT/librat extended Wavefront dialect (FORMATS.md §1), plain OBJ, and the
-/// material library (FORMATS.md §2). std types only; the implementation is ararat::scene_io.
+/// Reader for the ARARAT/librat extended Wavefront dialect, plain OBJ, and the material library
+/// (docs/scene-format.md). std types only; the implementation is ararat::scene_io.
 ///
 /// Errors: every malformed statement throws ararat::ParseError (missing or unreadable files:
 /// ararat::IoError) whose what() is "file:line: message". Harmless oddities (ignored plain-OBJ
 /// statements, the first primitive before any `usemtl`, duplicate group names...) become
 /// "file:line: message" strings in SceneDescription::warnings (at most kMaxWarnings of them).
 ///
-/// Semantics decided here (see also scene_description.hpp):
+/// Semantics decided here (see also ararat/scene/scene_description.hpp):
 /// - Materials: SceneDescription::materials[0] is the built-in WHITE (srm, rho = 1) and [1] is
 ///   TRANSPARENT; they always exist. A primitive with no `usemtl` in effect (none yet, or none at
 ///   its box level since an outer box closed) gets WHITE, with one warning per scene.
@@ -81,7 +81,7 @@ SceneDescription read_scene(const std::string& path, const ReadOptions& options 
 SceneDescription parse_scene_text(std::string_view text, const std::string& display_name,
                                   const ReadOptions& options = {});
 
-/// Loads a material library (FORMATS.md §2) into `into` (adding the built-ins if missing).
+/// Loads a material library (docs/scene-format.md) into `into` (adding the built-ins if missing).
 /// Relative `path`: from the current directory, then matlib_env ($MATLIB when empty). Files
 /// named inside resolve from the library's folder, then matlib_env.
 void read_material_library(const std::string& path, SceneDescription& into,

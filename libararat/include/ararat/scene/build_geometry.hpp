@@ -2,7 +2,7 @@
 /// \file
 /// From a parsed scene (SceneDescription) to the traced SceneGeometry.
 ///
-/// Groups and clones (FORMATS.md §1; semantics as documented in io/scene_reader.hpp):
+/// Groups and clones (docs/scene-format.md; semantics as documented in io/scene_reader.hpp):
 /// - A group's transform maps its contents into its parent's coordinates; a clone maps its
 ///   target group (with the target's own transform, without its ancestors') into the
 ///   coordinates of the group the clone statement is in.

@@ -1,7 +1,7 @@
 #pragma once
 /// \file
 /// A faithful, std-typed description of a scene: what the scene reader (io/scene_reader.hpp)
-/// produces from an extended-Wavefront scene (FORMATS.md §1) and its material libraries (§2),
+/// produces from an extended-Wavefront scene and its material libraries (docs/scene-format.md),
 /// what synthetic canopies (scene/synthetic.hpp) are generated into, and what
 /// build_scene_geometry (scene/build_geometry.hpp) builds the traced scene from, before any
 /// acceleration structure exists. Geometry is kept in double precision and in file coordinates;
@@ -76,7 +76,7 @@ struct CloneDesc {
     SourceLoc loc;
 };
 
-/// One material-library entry (FORMATS.md §2). Spectra are already read and tabulated.
+/// One material-library entry (docs/scene-format.md). Spectra are already read and tabulated.
 struct MaterialDesc {
     enum class Kind { srm, transparent, mix, rpv, vpd, matmap, bump };
     std::string name;

@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// Synthetic test canopies (VALIDATION.md §2-4): leaves placed independently and uniformly in a
+/// Synthetic test canopies (docs/validation.md): leaves placed independently and uniformly in a
 /// box (a Poisson canopy; overlaps allowed), with a chosen leaf-angle distribution, as discs or
 /// triangles, into a SceneDescription (so they can be built directly or written to a file).
 #include <cmath>
@@ -17,9 +17,9 @@ namespace ararat::synthetic {
 
 enum class LeafAngles { spherical, planophile, erectophile, horizontal };
 
-/// Leaf normal (upper hemisphere) with inclination density g(theta_L) (Ross 1981; VALIDATION §2):
-/// spherical sin(theta_L); planophile (2/pi)(1 + cos 2 theta_L); erectophile (2/pi)(1 - cos 2
-/// theta_L); azimuth uniform.
+/// Leaf normal (upper hemisphere) with inclination density g(theta_L) (Ross 1981;
+/// docs/validation.md): spherical sin(theta_L); planophile (2/pi)(1 + cos 2 theta_L);
+/// erectophile (2/pi)(1 - cos 2 theta_L); azimuth uniform.
 inline Vec3d sample_leaf_normal(LeafAngles d, RngStream& rng) {
     double cos_t = 1.0;
     switch (d) {
@@ -51,9 +51,9 @@ struct CanopyParams {
     std::uint64_t seed = 1;
 };
 
-/// The benchmark canopy of `ararat bench --synthetic` (issue 4): about n leaves (discs, or
-/// triangles of the same area), LAI 3, 2 m layer, spherical leaf angles, r = 5 cm, no ground,
-/// on the square tile that LAI 3 needs.
+/// The benchmark canopy of `ararat bench --synthetic` (tests/bench/README.md): about n leaves
+/// (discs, or triangles of the same area), LAI 3, 2 m layer, spherical leaf angles, r = 5 cm,
+/// no ground, on the square tile that LAI 3 needs.
 inline CanopyParams bench_canopy(std::size_t n, bool triangles, std::uint64_t seed = 1) {
     CanopyParams p;
     p.triangles = triangles;

@@ -12,6 +12,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <stdexcept>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -539,7 +540,8 @@ SceneGeometry SceneGeometry::assemble(std::vector<PrototypeParts> parts, std::ve
                 throw std::invalid_argument("SceneGeometry::assemble: instance of a later prototype");
             const Prototype& child = g.protos_[pl.prototype];
             if (child.height + 1 > kMaxInstanceDepth)
-                throw std::invalid_argument("SceneGeometry::assemble: instances nested deeper than 8");
+                throw std::invalid_argument("SceneGeometry::assemble: instances nested deeper than " +
+                                            std::to_string(kMaxInstanceDepth));
             pr.height = std::max(pr.height, child.height + 1);
             pr.instances.push_back(accel::make_instance(pl.local_to_parent, pl.prototype, child.bounds));
             bx[pr.primitives.size() + pr.instances.size() - 1] = pr.instances.back().world_bounds;

@@ -1,6 +1,6 @@
 #pragma once
 /// \file
-/// The benchmark ray and hit files (the `ararat bench` interface, issue 4), little-endian:
+/// The benchmark ray and hit files (the file interface of `ararat bench`), little-endian:
 /// char[8] magic ("CBRAYS1\0" or "CBHITS1\0"), uint32 version = 1, uint32 query (0 closest,
 /// 1 occlusion), uint64 count; then per ray float32 ox oy oz tnear dx dy dz tfar (file
 /// coordinates), or per hit float32 t, uint32 prim (0xFFFFFFFF = miss), float32 u, v.
