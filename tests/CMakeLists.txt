@@ -1,4 +1,4 @@
-# Catch2: v3 if installed (bookworm-backports), else Debian's v2 (RECIPE §5).
+# Catch2: v3 if installed (bookworm-backports), else Debian's v2 (docs/build.md).
 find_package(Catch2 3 QUIET CONFIG)
 if(NOT Catch2_FOUND)
   find_package(Catch2 2.13 REQUIRED CONFIG)
@@ -78,13 +78,23 @@ add_test(NAME unit.headers_self_contained
          COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target ararat_header_check)
 set_tests_properties(unit.headers_self_contained PROPERTIES LABELS unit)
 
+# Header layering: every #include of every public header is a C++ standard library header or an
+# "ararat/<layer>/..." header that the layer may see (tests/architecture/layers.txt holds the
+# rules). The build above cannot tell: /usr/include, where oneTBB and POSIX headers live, is on
+# the compiler's default search path.
+add_test(NAME unit.header_layers
+         COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR}
+                 -DRULES=${CMAKE_CURRENT_SOURCE_DIR}/architecture/layers.txt
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_layers.cmake)
+set_tests_properties(unit.header_layers PROPERTIES LABELS unit)
+
 # CLI smoke tests.
 add_test(NAME unit.cli_version COMMAND $<TARGET_FILE:ararat> --version)
 set_tests_properties(unit.cli_version PROPERTIES LABELS unit
                      PASS_REGULAR_EXPRESSION "^ararat ${PROJECT_VERSION}")
 add_test(NAME unit.cli_help COMMAND $<TARGET_FILE:ararat> --help)
 set_tests_properties(unit.cli_help PROPERTIES LABELS unit PASS_REGULAR_EXPRESSION "Usage: ararat")
-# usage errors exit with status 2 (DESIGN §4)
+# usage errors exit with status 2 (docs/architecture.md)
 add_test(NAME unit.cli_usage_error
          COMMAND sh -c "\"$0\" --no-such-flag 2>/dev/null; test $? -eq 2" $<TARGET_FILE:ararat>)
 set_tests_properties(unit.cli_usage_error PROPERTIES LABELS unit)

@@ -12,13 +12,14 @@
 #include <cstddef>
 #include <cstdint>
 #include <stdexcept>
+#include <string>
 #include <utility>
 #include <vector>
 
 #include "ararat/accel/bvh.hpp"
 #include "ararat/accel/executor.hpp"
+#include "ararat/accel/huge_pages.hpp"
 #include "ararat/accel/instance.hpp"
-#include "ararat/core/huge_pages.hpp"
 #include "ararat/core/bbox.hpp"
 #include "ararat/core/ray.hpp"
 #include "ararat/core/transform.hpp"
@@ -68,7 +69,7 @@ struct Prototype {
     /// leaves does not cost the leaves their packets.
     enum class Packing : std::uint8_t { none, triangles, discs, mixed };
     Packing packing = Packing::none;
-    HugeVector<TriangleBlock> triangle_blocks;  ///< large ones on huge pages (core/huge_pages.hpp)
+    HugeVector<TriangleBlock> triangle_blocks;  ///< large ones on huge pages (accel/huge_pages.hpp)
     HugeVector<DiscBlock> disc_blocks;
     std::size_t packet_bytes() const {
         return triangle_blocks.capacity() * sizeof(TriangleBlock) + disc_blocks.capacity() * sizeof(DiscBlock);
@@ -539,7 +540,8 @@ SceneGeometry SceneGeometry::assemble(std::vector<PrototypeParts> parts, std::ve
                 throw std::invalid_argument("SceneGeometry::assemble: instance of a later prototype");
             const Prototype& child = g.protos_[pl.prototype];
             if (child.height + 1 > kMaxInstanceDepth)
-                throw std::invalid_argument("SceneGeometry::assemble: instances nested deeper than 8");
+                throw std::invalid_argument("SceneGeometry::assemble: instances nested deeper than " +
+                                            std::to_string(kMaxInstanceDepth));
             pr.height = std::max(pr.height, child.height + 1);
             pr.instances.push_back(accel::make_instance(pl.local_to_parent, pl.prototype, child.bounds));
             bx[pr.primitives.size() + pr.instances.size() - 1] = pr.instances.back().world_bounds;
