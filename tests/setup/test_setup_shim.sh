@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Hermetic test of scripts/setup and of how scripts/test and scripts/demo get the build folder
-# from it (issue 12, "Fresh machine": apt printed on stdout and $(scripts/setup) took that text
-# for the build folder).
+# from it (on a fresh machine apt printed on stdout, and $(scripts/setup) took that text for the
+# build folder).
 #
 # Each case copies scripts/ into a temporary stub repository and runs it under `env -i` with a
 # PATH of only shims (tests/setup/shims: apt-get and cmake that print noise on stdout and

@@ -37,7 +37,7 @@ MaterialTable materials(const io::SceneDescription& d, const WavebandSet& bands,
 TEST_CASE("Poisson canopy: hot-spot BRF of black leaves over white soil = P0(sun)", "[canopy]") {
     // BRF exactly in the sun direction = gap probability along the sun (the view ray and the
     // shadow ray coincide: also the hot-spot robustness case for secondary-ray offsets).
-    synthetic::CanopyParams p;  // the 152,789-disc canopy: r 0.05, LAI 3, 20 x 20 m, 2 m layer
+    synthetic::CanopyParams p;  // the render benchmark's 152,789-disc canopy: r 0.05, LAI 3, 20 x 20 m, 2 m layer
     p.z_bottom = 0.05;
     p.z_top = 2.05;
     test::Canopy c(p);
