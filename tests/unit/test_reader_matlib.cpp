@@ -233,3 +233,15 @@ TEST_CASE("matlib: rho=/tau= refuse a three-column file as ambiguous", "[matlib]
         [&] { parse_material_library_text("srm x rho=0.1 tau=" + (dir.path / "three.dat").string() + "\n", "x.matlib", d); },
         "x.matlib:1: ", "two value columns");
 }
+
+TEST_CASE("matlib: rpv key=FILE refuses a two-value-column file as srm rho= does", "[matlib]") {
+    TempDir dir;
+    dir.write("three.dat", "400 0.4 0.3\n900 0.5 0.3\n");
+    SceneDescription d;
+    reader_test::require_error(
+        [&] {
+            parse_material_library_text("rpv r rho0=" + (dir.path / "three.dat").string() + " k=0.7 theta=-0.2\n",
+                                        "x.matlib", d);
+        },
+        "x.matlib:1: ", "two value columns");
+}

@@ -57,10 +57,9 @@ void check_spectrum_range(const Tabulated& f, const std::string& what, const Wav
     }
 }
 
-MaterialTable make_materials(const SceneDescription& d, const WavebandSet& bands,
+MaterialTable make_materials(const SceneDescription& d, const std::vector<char>& used, const WavebandSet& bands,
                              const std::vector<std::string>& ground_materials, const std::string& job_source,
                              std::vector<std::string>& warnings) {
-    const std::vector<char> used = materials_used_by_primitives(d);
     MaterialTable table(bands);
     for (std::uint32_t i = 0; i < d.materials.size(); ++i) {
         const MaterialDesc& m = d.materials[i];
@@ -383,7 +382,8 @@ RunResult run_job(const JobSpec& job, const RunOptions& opt) {
     ro.material_libraries = job.scene.materials;
     const SceneDescription d = read_scene(job.scene.objects, ro);
     for (const auto& w : d.warnings) res.warnings.push_back(w);
-    const MaterialTable mats = make_materials(d, bands, job.scene.ground_materials, job.source, res.warnings);
+    const std::vector<char> used = materials_used_by_primitives(d);
+    const MaterialTable mats = make_materials(d, used, bands, job.scene.ground_materials, job.source, res.warnings);
     std::optional<tbb::global_control> limit;
     const int threads = opt.dump_rays_dir.empty() ? opt.threads : 1;
     if (threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
@@ -457,11 +457,8 @@ RunResult run_job(const JobSpec& job, const RunOptions& opt) {
     res.geometry.target = tg;
     res.geometry.reference_z = ref_z;
     if (!geom.geometry().planes().empty()) res.geometry.ground.push_back("infinite planes");
-    {
-        const std::vector<char> used = materials_used_by_primitives(d);
-        for (std::uint32_t i = 0; i < d.materials.size(); ++i)
-            if (d.materials[i].ground && used[i]) res.geometry.ground.push_back("material " + d.materials[i].name);
-    }
+    for (std::uint32_t i = 0; i < d.materials.size(); ++i)
+        if (d.materials[i].ground && used[i]) res.geometry.ground.push_back("material " + d.materials[i].name);
     for (const auto& g : job.scene.ground_materials)
         if (std::find(res.geometry.ground.begin(), res.geometry.ground.end(), "material " + g) == res.geometry.ground.end())
             res.geometry.ground.push_back("material " + g);

@@ -180,11 +180,18 @@ private:
         return k;
     }
 
-    /// A parameter value: a number (1-point table) or a spectrum file's reflectance column.
-    Tabulated value_or_file(std::string_view t) {
+    /// A `key=V|FILE` value (srm rho=/tau=, rpv rho0=/k=/theta=/rhoc=): a number (1-point
+    /// table) or a spectrum file with one value column (a file with a transmittance column is
+    /// ambiguous here and refused).
+    Tabulated value_or_file(std::string_view key, std::string_view t) {
         double v;
         if (parse_double(t, v)) return constant_table(v);
-        return read_spectrum(d_, resolve(t), display_, int(line_)).refl;
+        SpectrumFile s = read_spectrum(d_, resolve(t), display_, int(line_));
+        if (s.has_trans)
+            fail(std::string(key) + "=" + std::string(t) + ": the file has two value columns (reflectance and "
+                 "transmittance), a key=FILE value takes one (for an srm from such a file write `srm NAME " +
+                 std::string(t) + "`)");
+        return std::move(s.refl);
     }
 
     static Tabulated scaled(Tabulated t, double w) {
@@ -263,17 +270,6 @@ private:
             d_.materials[earlier(t)].ground = true;
         } while (tk.next(t));
     }
-    /// A `key=V|FILE` value: a constant, or the single value column of a spectrum file (a
-    /// file with a transmittance column is ambiguous here: use `srm NAME FILE`).
-    Tabulated keyed_spectrum(std::string_view key, std::string_view value) {
-        double v;
-        if (parse_double(value, v)) return constant_table(v);
-        SpectrumFile s = read_spectrum(d_, resolve(value), display_, int(line_));
-        if (s.has_trans)
-            fail(std::string(key) + "=" + std::string(value) + ": the file has two value columns (reflectance and "
-                 "transmittance); give it as `srm NAME " + std::string(value) + "`, or a file with one column");
-        return std::move(s.refl);
-    }
     void srm_keyed(std::string_view name, std::string_view first, Tokens& tk) {
         MaterialDesc tmp;
         double p_t = -1.0;
@@ -286,9 +282,9 @@ private:
                 fail("expected key=value, got " + show(t) + " (srm NAME rho=V|FILE [tau=V|FILE] [pt=P_T])");
             const std::string_view value = t.substr(eq + 1);
             if (key == "rho" && t.data() == first.data()) {
-                tmp.reflectance = keyed_spectrum(key, value);
+                tmp.reflectance = value_or_file(key, value);
             } else if (key == "tau" && !have_tau) {
-                tmp.transmittance = keyed_spectrum(key, value);
+                tmp.transmittance = value_or_file(key, value);
                 have_tau = true;
             } else if (key == "pt" && p_t < 0) {
                 if (!parse_double(value, p_t) || p_t < 0 || p_t > 1)
@@ -346,7 +342,7 @@ private:
                     fail("unknown rpv parameter " + show(key) + " (rho0, k, theta, rhoc)" +
                          did_you_mean(key, keys));
                 if (have[k]) fail("rpv parameter '" + std::string(key) + "' given twice");
-                p[k] = value_or_file(t.substr(eq + 1));
+                p[k] = value_or_file(key, t.substr(eq + 1));
                 have[k] = true;
             }
             for (int i = 0; i < 3; ++i)

@@ -53,7 +53,8 @@ struct Sun {
     /// disc partly below the horizon is clipped. On the ring at angle theta' from the disc
     /// centre, z = A + B cos(psi) with A = cos(theta') z_c, B = sin(theta') sin(theta_c), and the
     /// integral of max(0, z) over psi is closed-form; the rings are summed by Gauss-Legendre
-    /// quadrature in cos(theta') (relative error below 1e-10).
+    /// quadrature in cos(theta') (256 panels of 16 nodes; the unit test checks it against a
+    /// brute-force quadrature of the cone to 1e-5).
     double horizontal_factor() const {
         const double zc = direction.z;
         if (half_angle_rad <= 0) return std::max(0.0, zc);

@@ -1,15 +1,15 @@
 #pragma once
 /// \file
-/// Reverse Monte Carlo ray tracing (Lewis & Muller 1992; docs/physics.md). From each hit: one shadow
-/// ray to the sun (next-event estimation) and m diffuse rays (branching ratio; m = 1 is path
-/// tracing) drawn cosine-weighted into the reflection or transmission hemisphere, chosen with
-/// probability 1 - P_T / P_T and reweighted (so the choice never biases). The tree stops at
+/// Reverse Monte Carlo ray tracing (Lewis & Muller 1992; docs/physics.md). From each hit: one
+/// shadow ray to the sun (next-event estimation) and m diffuse rays (branching ratio; m = 1 is
+/// path tracing) drawn cosine-weighted into the reflection or transmission hemisphere, chosen
+/// with probability 1 - P_T / P_T and reweighted (so the choice never biases). The tree stops at
 /// max_order scatterings, or (max_order = 0) by Russian roulette driven by the largest band
-/// throughput. Rays escaping upwards collect the sky (none comes from below the horizon). A tabulated sky is also sampled by next-event
-/// estimation at every hit, combined with the cosine-sampled escapes by multiple importance
-/// sampling (balance heuristic; Veach 1997 §9.2); an isotropic sky is left to the cosine
-/// sampling (which is then exact for Lambertian surfaces). Geometry interface: see
-/// integrator/periodic.hpp.
+/// throughput. Rays escaping upwards collect the sky (none comes from below the horizon). A
+/// tabulated sky is also sampled by next-event estimation at every hit, combined with the
+/// cosine-sampled escapes by multiple importance sampling (balance heuristic; Veach 1997 §9.2);
+/// an isotropic sky is left to the cosine sampling (which is then exact for Lambertian
+/// surfaces). Geometry interface: see integrator/periodic.hpp.
 #include <algorithm>
 #include <cstdint>
 
@@ -121,9 +121,10 @@ private:
                 const Vec3r ws = sun_.sample_direction(rng.next_float(), rng.next_float());
                 const Real cos_s = dot(ws, n_side);
                 const bool transmit = cos_s < Real(0);
-                const SpectralBundle f = m_.eval(sr.material, transmit, light.wavelengths);
                 // the part of a solar disc below the horizon sends no light (as E_total assumes)
-                if (!f.is_black() && cos_s != Real(0) && ws.z > Real(0)) {
+                const SpectralBundle f = ws.z > Real(0) ? m_.eval(sr.material, transmit, light.wavelengths)
+                                                        : SpectralBundle(light.e_sun.size(), 0.f);
+                if (!f.is_black() && cos_s != Real(0)) {
                     Ray shadow{offset_ray_origin(sr.p, sr.p_error, sr.ng, ws), ws, Real(0), kInf<Real>};
                     if (!shadow_blocked(shadow, counters)) {
                         const float w = float(std::abs(cos_s) * Real(kInvPi)) * sun_weight_;

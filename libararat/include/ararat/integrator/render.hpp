@@ -113,11 +113,10 @@ inline constexpr std::uint64_t kCameraStream = 2ull << 40;
 class BrfImages {
 public:
     BrfImages(int width, int height, std::size_t views, std::size_t bands)
-        : w_(width), h_(height), nb_(bands), views_(views),
+        : w_(width), h_(height), nb_(bands),
           stats_(std::size_t(width) * std::size_t(height) * bands * views) {}
     int width() const { return w_; }
     int height() const { return h_; }
-    std::size_t bands() const { return nb_; }
     /// Index of the cell of target point (u1, u2) in view `view`.
     std::size_t cell(std::size_t view, double u1, double u2) const {
         const int x = std::min(w_ - 1, int(u1 * w_)), y = h_ - 1 - std::min(h_ - 1, int(u2 * h_));
@@ -137,7 +136,7 @@ public:
 
 private:
     int w_, h_;
-    std::size_t nb_, views_;
+    std::size_t nb_;
     std::vector<RunningStat> stats_;
 };
 

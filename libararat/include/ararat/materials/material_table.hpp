@@ -1,8 +1,9 @@
 #pragma once
 /// \file
 /// Radiometric materials as the integrator sees them: for every material in use, its kind and
-/// per-band reflectance rho and transmittance tau (bi-Lambertian, Lewis & Muller 1992 eq. 8: rho applies when
-/// incident and exitant directions are on the same side of the surface, tau otherwise).
+/// per-band reflectance rho and transmittance tau (bi-Lambertian, Lewis & Muller 1992 eq. 8:
+/// rho applies when incident and exitant directions are on the same side of the surface, tau
+/// otherwise).
 /// Only the materials and bands in use are tabulated (docs/architecture.md: model only what a
 /// scene needs).
 #include <algorithm>
