@@ -84,13 +84,18 @@ MaterialTable make_materials(const SceneDescription& d, const std::vector<char>&
             case MaterialDesc::Kind::mix: {
                 // A mixture of bi-Lambertian materials is bi-Lambertian with the weighted
                 // spectra (weights normalised to sum 1); evaluated on the union of wavelengths.
+                // Any other mixture is a mixture model (one-sample selection by weight).
+                const bool all_srm = std::all_of(m.components.begin(), m.components.end(), [&](std::uint32_t c) {
+                    return d.materials[c].kind == MaterialDesc::Kind::srm;
+                });
+                if (!all_srm) {
+                    table.add_mix(m.name, m.components, m.weights, where);
+                    break;
+                }
                 std::set<double> xs;
                 double wsum = 0;
                 for (std::size_t c = 0; c < m.components.size(); ++c) {
                     const MaterialDesc& k = d.materials[m.components[c]];
-                    if (k.kind != MaterialDesc::Kind::srm)
-                        throw JobError(where, 0, "material '" + m.name + "': mix components other than srm "
-                                                 "are not supported by the renderer yet");
                     xs.insert(k.reflectance.x.begin(), k.reflectance.x.end());
                     xs.insert(k.transmittance.x.begin(), k.transmittance.x.end());
                     wsum += m.weights[c];

@@ -1,29 +1,29 @@
 #pragma once
 /// \file
 /// Reverse Monte Carlo ray tracing (Lewis & Muller 1992; docs/physics.md). From each hit: one
-/// shadow ray to the sun (next-event estimation) and m diffuse rays (branching ratio; m = 1 is
-/// path tracing) drawn cosine-weighted into the reflection or transmission hemisphere, chosen
-/// with probability 1 - P_T / P_T and reweighted (so the choice never biases). The tree stops at
-/// max_order scatterings, or (max_order = 0) by Russian roulette driven by the largest band
-/// throughput. Rays escaping upwards collect the sky (none comes from below the horizon). A
-/// tabulated sky is also sampled by next-event estimation at every hit, combined with the
-/// cosine-sampled escapes by multiple importance sampling (balance heuristic; Veach 1997 §9.2);
-/// an isotropic sky is left to the cosine sampling (which is then exact for Lambertian
-/// surfaces). Geometry interface: see integrator/periodic.hpp.
+/// next-event sample per light strategy (a shadow ray to the sun; a sky-map sample, weighted
+/// against BSDF sampling by multiple importance sampling, balance heuristic; Veach 1997 §9.2)
+/// and m rays drawn from the material's own sampling (branching ratio; m = 1 is path
+/// tracing). The tree stops at max_order scatterings, or (max_order = 0) by Russian roulette
+/// driven by the largest band throughput. Rays escaping upwards collect the sky (none comes
+/// from below the horizon); an isotropic sky has no next-event strategy and is left to the BSDF
+/// sampling. The integrator sees materials only through MaterialTable (resolve, transparent,
+/// eval, pdf, sample; materials/bsdf.hpp) and lights only through LightSet
+/// (illumination/lights.hpp). Geometry interface: see integrator/periodic.hpp.
 #include <algorithm>
 #include <cstdint>
 
-#include "ararat/core/frame.hpp"
 #include "ararat/core/math.hpp"
 #include "ararat/core/ray.hpp"
 #include "ararat/core/rng.hpp"
-#include "ararat/core/sampling.hpp"
 #include "ararat/core/spectrum.hpp"
 #include "ararat/core/stats.hpp"
 #include "ararat/geometry/surface.hpp"
+#include "ararat/illumination/lights.hpp"
 #include "ararat/illumination/sky_map.hpp"
 #include "ararat/illumination/sun.hpp"
 #include "ararat/integrator/tally.hpp"
+#include "ararat/materials/bsdf.hpp"
 #include "ararat/materials/material_table.hpp"
 
 namespace ararat {
@@ -52,9 +52,7 @@ public:
     /// (replaces the isotropic one; nullptr for none).
     PathTracer(const G& geometry, const MaterialTable& materials, const Sun& sun, const IntegratorSettings& s,
                bool sky_on, const SkyMap* sky_map = nullptr)
-        : g_(geometry), m_(materials), sun_(sun), s_(s), sun_on_(sun.enabled()),
-          sky_on_(sky_on || (sky_map && sky_map->enabled())),
-          map_(sky_map && sky_map->enabled() ? sky_map : nullptr), sun_weight_(float(sun.sample_weight())) {
+        : g_(geometry), m_(materials), lights_(sun, sky_on, sky_map), s_(s) {
         s_.orders_tallied = std::clamp(s_.orders_tallied, 0, kMaxTalliedOrders);
         s_.branching = std::max(1, s_.branching);
     }
@@ -73,85 +71,48 @@ private:
     void trace_from(Ray ray, SpectralBundle throughput, int order, bool last_ground, int depth, float bsdf_pdf,
                     const PathLight& light, RngStream& rng, SampleTally& tally, TraceCounters& counters) const {
         for (;;) {
-            // 1. Closest hit, passing through transparent surfaces. A ray that meets more than
-            //    max_transparent of them in a row is absorbed (counted), as a shadow ray in the
-            //    same case is blocked: one rule for both, so the cap never adds light.
+            // 1. Closest hit, passing through transparent surfaces (and transparent texels of
+            //    material maps). A ray that meets more than max_transparent of them in a row is
+            //    absorbed (counted), as a shadow ray in the same case is blocked: one rule for
+            //    both, so the cap never adds light.
             typename G::Hit hit;
             SurfaceRecord sr;
+            std::uint32_t mat = 0;
             bool found = false, escaped = false;
             for (int crossed = 0; crossed <= s_.max_transparent; ++crossed) {
                 ++counters.rays;
                 if (!g_.intersect(ray, hit)) { escaped = true; break; }
                 sr = g_.surface(ray, hit);
-                if (m_.entry(sr.material).kind != MaterialKind::transparent) { found = true; break; }
+                mat = m_.resolve(sr.material, sr.uv);
+                if (!m_.transparent(mat)) { found = true; break; }
                 ray.org = offset_ray_origin(sr.p, sr.p_error, sr.ng, ray.dir);
                 ray.t_min = 0;
                 ray.t_max = kInf<Real>;
             }
             if (!found && !escaped) { ++counters.transparent_limited; return; }
             if (escaped) {
-                // The sky lights the scene from above the horizon only: a ray escaping
-                // downwards (no ground below it) sees black.
-                if (!sky_on_ || !(ray.dir.z > Real(0))) return;
-                if (!map_) {
-                    tally.add(order, last_ground, throughput * light.l_sky);
-                    return;
-                }
-                SpectralBundle l(light.l_sky.size(), 0.f);
-                map_->eval(ray.dir, l);
-                float w = 1.f;
-                if (bsdf_pdf > 0) {  // MIS against the sky samples of the previous vertex
-                    const float ps = map_->pdf(ray.dir);
-                    w = bsdf_pdf / (bsdf_pdf + ps);
-                }
-                tally.add(order, last_ground, throughput * l * w);
+                SpectralBundle l;
+                if (lights_.escaped(ray.dir, bsdf_pdf, light.l_sky, l)) tally.add(order, last_ground, throughput * l);
                 return;
             }
             const int k = order + 1;  // this hit is scattering event k
             if (s_.max_order > 0 && k > s_.max_order) return;
             // ground: geometry that is ground by kind (infinite planes) or by material
-            const bool ground = g_.is_ground(hit) || m_.entry(sr.material).ground;
-            // 2. Orient: n_side is the normal on the side the ray came from (Lewis & Muller 1992,
-            //    eq. 8).
-            const Vec3r wo = -ray.dir;
-            const Vec3r n_side = dot(wo, sr.ng) >= Real(0) ? sr.ng : -sr.ng;
+            const bool ground = g_.is_ground(hit) || m_.entry(sr.material).ground || m_.entry(mat).ground;
+            // 2. Orient: the normals on the side the ray came from (Lewis & Muller 1992, eq. 8).
+            const Shading sh = Shading::make(-ray.dir, sr.ng, sr.ns);
 
-            // 3. Next-event estimation towards the sun.
-            if (sun_on_) {
-                const Vec3r ws = sun_.sample_direction(rng.next_float(), rng.next_float());
-                const Real cos_s = dot(ws, n_side);
-                const bool transmit = cos_s < Real(0);
-                // the part of a solar disc below the horizon sends no light (as E_total assumes)
-                const SpectralBundle f = ws.z > Real(0) ? m_.eval(sr.material, transmit, light.wavelengths)
-                                                        : SpectralBundle(light.e_sun.size(), 0.f);
-                if (!f.is_black() && cos_s != Real(0)) {
-                    Ray shadow{offset_ray_origin(sr.p, sr.p_error, sr.ng, ws), ws, Real(0), kInf<Real>};
-                    if (!shadow_blocked(shadow, counters)) {
-                        const float w = float(std::abs(cos_s) * Real(kInvPi)) * sun_weight_;
-                        tally.add(k, ground, throughput * f * light.e_sun * w);
-                    }
-                }
-            }
-
-            // 3b. Next-event estimation towards a tabulated sky (MIS with cosine sampling).
-            const float p_t = m_.entry(sr.material).p_transmit;
-            if (map_) {
-                float ps = 0;
-                const Vec3r wl = map_->sample(rng.next_float(), rng.next_float(), ps);
-                const Real cos_l = dot(wl, n_side);
-                const bool transmit = cos_l < Real(0);
-                const SpectralBundle f = m_.eval(sr.material, transmit, light.wavelengths);
-                if (ps > 0 && !f.is_black() && cos_l != Real(0)) {
-                    Ray shadow{offset_ray_origin(sr.p, sr.p_error, sr.ng, wl), wl, Real(0), kInf<Real>};
-                    if (!shadow_blocked(shadow, counters)) {
-                        const float c = float(std::abs(cos_l));
-                        const float pb = (transmit ? p_t : 1.f - p_t) * c * float(kInvPi);
-                        SpectralBundle l(light.l_sky.size(), 0.f);
-                        map_->eval(wl, l);
-                        const float w = ps / (ps + pb);
-                        tally.add(k, ground, throughput * f * l * (c * float(kInvPi) * w / ps));
-                    }
-                }
+            // 3. Next-event estimation: the sun, and a tabulated sky (MIS with BSDF sampling).
+            for (int j = 0; j < lights_.strategies(); ++j) {
+                const float u1 = rng.next_float(), u2 = rng.next_float();
+                LightSample ls;
+                if (!lights_.sample(j, u1, u2, light.e_sun, ls)) continue;
+                const SpectralBundle f = m_.eval(mat, sh, ls.wi, light.wavelengths);
+                if (f.is_black()) continue;
+                const Ray shadow{offset_ray_origin(sr.p, sr.p_error, sr.ng, ls.wi), ls.wi, Real(0), kInf<Real>};
+                if (shadow_blocked(shadow, counters)) continue;
+                const float w = ls.pdf > 0 ? ls.pdf / (ls.pdf + m_.pdf(mat, sh, ls.wi)) : 1.f;
+                tally.add(k, ground, throughput * f * ls.value * w);
             }
 
             // 4. Continue: stop when no band can contribute any more. After the last kept
@@ -159,7 +120,7 @@ private:
             //    order k; the next hit, order k + 1, is dropped there), so the path goes on one
             //    segment when a sky is on: the isotropic sky has no other estimator, and a sky
             //    map's sampling above is weighted by MIS against this one.
-            if (s_.max_order > 0 && k >= s_.max_order && !sky_on_) return;
+            if (s_.max_order > 0 && k >= s_.max_order && !lights_.sky_on()) return;
             if (depth >= s_.max_depth) { ++counters.depth_limited; return; }
             if (s_.max_order == 0 && k >= s_.rr_start_order) {
                 const float q = std::min(1.f, throughput.max_value());
@@ -170,20 +131,16 @@ private:
             float next_pdf = 0.f;
             bool continued = false;
             for (int branch = 0; branch < m; ++branch) {
-                const bool transmit = rng.next_float() < p_t;
-                const SpectralBundle f = m_.eval(sr.material, transmit, light.wavelengths);
-                const Vec3r local = sample_cosine_hemisphere<Real>(rng.next_float(), rng.next_float());
-                // f/pi * cos / (cos/pi) = f, over the probability of picking this hemisphere
-                const SpectralBundle t = throughput * f * (1.f / (float(m) * (transmit ? p_t : 1.f - p_t)));
+                const float u0 = rng.next_float(), u1 = rng.next_float(), u2 = rng.next_float();
+                BsdfSample bs;
+                if (!m_.sample(mat, sh, u0, u1, u2, light.wavelengths, bs)) continue;
+                const SpectralBundle t = throughput * bs.weight * (1.f / float(m));
                 if (t.is_black()) continue;
-                const Frame<Real> fr = Frame<Real>::from_normal(transmit ? -n_side : n_side);
-                const Vec3r wi = normalize(fr.to_world(local));
-                const Ray next{offset_ray_origin(sr.p, sr.p_error, sr.ng, wi), wi, Real(0), kInf<Real>};
-                const float pdf = (transmit ? p_t : 1.f - p_t) * float(std::abs(local.z) * Real(kInvPi));
+                const Ray next{offset_ray_origin(sr.p, sr.p_error, sr.ng, bs.wi), bs.wi, Real(0), kInf<Real>};
                 if (branch + 1 < m) {
-                    trace_from(next, t, k, ground, depth + 1, pdf, light, rng, tally, counters);
+                    trace_from(next, t, k, ground, depth + 1, bs.pdf, light, rng, tally, counters);
                 } else {
-                    next_pdf = pdf;
+                    next_pdf = bs.pdf;
                     ray = next;
                     throughput = t;
                     continued = true;
@@ -199,13 +156,13 @@ private:
 
     bool shadow_blocked(Ray shadow, TraceCounters& counters) const {
         ++counters.shadow_rays;
-        if (!m_.any_transparent()) return g_.occluded(shadow);
+        if (!m_.any_transparent()) return g_.occluded(shadow);  // (maps hold transparent entries too)
         // With transparent materials, walk the hits and skip transparent surfaces.
         for (int crossed = 0; crossed <= s_.max_transparent; ++crossed) {
             typename G::Hit hit;
             if (!g_.intersect(shadow, hit)) return false;
             const SurfaceRecord sr = g_.surface(shadow, hit);
-            if (m_.entry(sr.material).kind != MaterialKind::transparent) return true;
+            if (!m_.transparent(m_.resolve(sr.material, sr.uv))) return true;
             shadow.org = offset_ray_origin(sr.p, sr.p_error, sr.ng, shadow.dir);
             shadow.t_min = 0;
             shadow.t_max = kInf<Real>;
@@ -216,11 +173,8 @@ private:
 
     const G& g_;
     const MaterialTable& m_;
-    const Sun& sun_;
+    LightSet lights_;
     IntegratorSettings s_;
-    bool sun_on_, sky_on_;
-    const SkyMap* map_;
-    float sun_weight_;  ///< Sun::sample_weight(): 1 for a point sun
 };
 
 }  // namespace ararat

@@ -1,23 +1,35 @@
 #pragma once
 /// \file
-/// Radiometric materials as the integrator sees them: for every material in use, its kind and
-/// per-band reflectance rho and transmittance tau (bi-Lambertian, Lewis & Muller 1992 eq. 8:
-/// rho applies when incident and exitant directions are on the same side of the surface, tau
-/// otherwise).
-/// Only the materials and bands in use are tabulated (docs/architecture.md: model only what a
-/// scene needs).
+/// The materials of a run as the integrator sees them (docs/physics.md, "Materials"): a closed
+/// set of models behind one interface, evaluated for a whole spectral bundle at once.
+///  - bi-Lambertian (`srm`): rho applies when wi and wo are on the same side of the surface,
+///    tau otherwise (Lewis & Muller 1992, eq. 8);
+///  - transparent: rays pass through;
+///  - mix: a weighted mixture of any of the scattering models (one-sample selection by weight;
+///    the pdf is the mixture's);
+///  - matmap: an image over (u,v) that selects one of the other materials per texel
+///    (resolve() before anything else; transparent texels are cut-outs).
+/// The interface is resolve / transparent / eval / pdf / sample (materials/bsdf.hpp for the
+/// conventions). One sampling pdf serves all bands: a model samples by its band-averaged lobe
+/// and weights per band. Only the materials and bands in use are tabulated (model only what a
+/// scene needs): impulse-only runs store values per band; runs with RSR bands resample every
+/// spectrum on a 1 nm grid covering all RSR supports.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "ararat/core/error.hpp"
+#include "ararat/core/math.hpp"
 #include "ararat/core/spectrum.hpp"
+#include "ararat/core/vec.hpp"
+#include "ararat/materials/bsdf.hpp"
 
 namespace ararat {
 
-enum class MaterialKind : std::uint8_t { lambertian, transparent };
+enum class MaterialKind : std::uint8_t { lambertian, transparent, mix, matmap };
 
 /// The wavelengths one path carries: one per band (the band centre for impulse bands, an RSR
 /// sample otherwise).
@@ -25,18 +37,30 @@ struct PathWavelengths {
     float nm[kMaxBands] = {};
 };
 
-/// Per-band bi-Lambertian material data for a fixed set of bands.
+/// A material map: one material index per texel, row-major; row 0 holds v in [0, 1/rows)
+/// and column 0 holds u in [0, 1/cols) (docs/scene-format.md, "matmap").
+struct MaterialMap {
+    int cols = 0, rows = 0;
+    std::vector<std::uint32_t> texels;
+    std::uint32_t at(Real u, Real v) const {
+        const int i = std::clamp(int(v * Real(rows)), 0, rows - 1);
+        const int j = std::clamp(int(u * Real(cols)), 0, cols - 1);
+        return texels[std::size_t(i) * std::size_t(cols) + std::size_t(j)];
+    }
+};
+
 class MaterialTable {
 public:
     struct Entry {
         std::string name;
         MaterialKind kind = MaterialKind::lambertian;
-        float p_transmit = 0.f;  ///< probability of sampling the transmission hemisphere
+        float p_transmit = 0.f;  ///< bi-Lambertian: probability of sampling the transmission side
         bool ground = false;     ///< surfaces of this material are ground (single-uncollided tally)
+        std::size_t values = 0;  ///< first per-band channel in values_
+        std::uint32_t first = 0, count = 0;  ///< mix: components in mix_; matmap: index in maps_
     };
 
-    /// bands: the run's wavebands. Impulse-only runs store values per band; runs with RSR
-    /// bands resample every spectrum on a 1 nm grid covering all RSR supports.
+    /// bands: the run's wavebands.
     explicit MaterialTable(const WavebandSet& bands) : n_bands_(bands.size()) {
         impulse_ = bands.all_impulse();
         if (!impulse_) {
@@ -57,6 +81,16 @@ public:
     const Entry& entry(std::uint32_t m) const { return entries_[m]; }
     /// Marks material m as ground: light scattered once by it is single-uncollided.
     void set_ground(std::uint32_t m, bool ground) { entries_[m].ground = ground; }
+    bool impulse() const { return impulse_; }
+    /// The wavelengths at which a spectrum is tabulated (band centres, or the 1 nm grid).
+    std::vector<double> sample_wavelengths() const {
+        if (impulse_) return centres_;
+        std::vector<double> w(grid_n_);
+        for (std::size_t i = 0; i < grid_n_; ++i) w[i] = grid_lo_ + double(i);
+        return w;
+    }
+
+    // --- construction -------------------------------------------------------------------
 
     /// Adds a bi-Lambertian material; p_transmit < 0 selects the default tau/(rho+tau) (band
     /// means). Throws JobError for rho, tau outside [0,1] or rho + tau > 1 at any band centre or
@@ -65,20 +99,18 @@ public:
                                  double p_transmit, const std::string& where) {
         Entry e;
         e.name = name;
-        const std::size_t n = impulse_ ? n_bands_ : grid_n_;
-        const std::size_t off = values_.size();
-        values_.resize(off + 2 * n);
+        const std::size_t n = stored();
+        e.values = add_channel(rho);
+        add_channel(tau);
+        const float* r = values_.data() + e.values;
+        const float* t = r + n;
+        const std::vector<double> wl = sample_wavelengths();
+        for (std::size_t i = 0; i < n; ++i)
+            if (!(r[i] >= 0 && r[i] <= 1) || !(t[i] >= 0 && t[i] <= 1) || double(r[i]) + double(t[i]) > 1 + 1e-6)
+                throw JobError(where, 0, "material '" + name + "': reflectance " + std::to_string(r[i]) +
+                                             " and transmittance " + std::to_string(t[i]) + " at " +
+                                             std::to_string(wl[i]) + " nm must be in [0,1] with sum <= 1");
         double sum_r = 0, sum_t = 0;
-        for (std::size_t i = 0; i < n; ++i) {
-            const double wl = impulse_ ? centres_[i] : grid_lo_ + double(i);
-            const double r = rho.x.empty() ? 0.0 : rho(wl), t = tau.x.empty() ? 0.0 : tau(wl);
-            if (!(r >= 0 && r <= 1) || !(t >= 0 && t <= 1) || r + t > 1 + 1e-9)
-                throw JobError(where, 0, "material '" + name + "': reflectance " + std::to_string(r) +
-                                             " and transmittance " + std::to_string(t) + " at " +
-                                             std::to_string(wl) + " nm must be in [0,1] with sum <= 1");
-            values_[off + i] = float(r);
-            values_[off + n + i] = float(t);
-        }
         for (double c : centres_) {
             sum_r += rho.x.empty() ? 0.0 : rho(c);
             sum_t += tau.x.empty() ? 0.0 : tau(c);
@@ -86,10 +118,10 @@ public:
         bool has_t = false, has_r = false;
         double grid_r = 0, grid_t = 0;
         for (std::size_t i = 0; i < n; ++i) {
-            has_r |= values_[off + i] > 0.f;
-            has_t |= values_[off + n + i] > 0.f;
-            grid_r += values_[off + i];
-            grid_t += values_[off + n + i];
+            has_r |= r[i] > 0.f;
+            has_t |= t[i] > 0.f;
+            grid_r += r[i];
+            grid_t += t[i];
         }
         // black at every band centre but not on the RSR grid: take P_T from the grid (never 0/0)
         if (!(sum_r + sum_t > 0)) { sum_r = grid_r; sum_t = grid_t; }
@@ -104,36 +136,159 @@ public:
         // Guard against P_T so close to 0 or 1 that weights explode: clamp into [1e-3, 1-1e-3].
         if (has_t && has_r) pt = std::clamp(pt, 1e-3, 1.0 - 1e-3);
         e.p_transmit = float(pt);
-        offsets_.push_back(off);
-        entries_.push_back(e);
-        return std::uint32_t(entries_.size() - 1);
+        return push(std::move(e));
     }
 
     std::uint32_t add_transparent(const std::string& name) {
         Entry e;
         e.name = name;
         e.kind = MaterialKind::transparent;
-        offsets_.push_back(values_.size());
-        entries_.push_back(e);
-        return std::uint32_t(entries_.size() - 1);
+        return push(std::move(e));
     }
 
-    bool impulse() const { return impulse_; }
+    /// A weighted mixture of earlier scattering materials (weights > 0, normalised to sum 1).
+    /// Mixtures of mixtures are flattened; transparent and mapped components are refused.
+    std::uint32_t add_mix(const std::string& name, const std::vector<std::uint32_t>& components,
+                          const std::vector<double>& weights, const std::string& where) {
+        std::vector<std::pair<std::uint32_t, double>> leaves;
+        double sum = 0;
+        for (std::size_t c = 0; c < components.size(); ++c) {
+            const Entry& k = entries_.at(components[c]);
+            if (!(weights[c] > 0) || !std::isfinite(weights[c]))
+                throw JobError(where, 0, "material '" + name + "': mix weight " + std::to_string(weights[c]) +
+                                             " of '" + k.name + "' must be a positive number");
+            if (k.kind == MaterialKind::transparent || k.kind == MaterialKind::matmap)
+                throw JobError(where, 0, "material '" + name + "': a mix cannot hold the " +
+                                             (k.kind == MaterialKind::matmap ? "material map '" : "transparent '") +
+                                             k.name + "' (use a matmap to combine cut-outs with materials)");
+            if (k.kind == MaterialKind::mix) {
+                for (std::uint32_t i = 0; i < k.count; ++i)
+                    leaves.emplace_back(mix_[k.first + i].first, weights[c] * double(mix_[k.first + i].second));
+            } else {
+                leaves.emplace_back(components[c], weights[c]);
+            }
+            sum += weights[c];
+        }
+        if (leaves.empty() || !(sum > 0)) throw JobError(where, 0, "material '" + name + "': mix weights sum to zero");
+        Entry e;
+        e.name = name;
+        e.kind = MaterialKind::mix;
+        e.first = std::uint32_t(mix_.size());
+        e.count = std::uint32_t(leaves.size());
+        for (const auto& [m, w] : leaves) mix_.emplace_back(m, float(w / sum));
+        return push(std::move(e));
+    }
+
+    /// A material map over (u,v); every texel names an earlier non-map material.
+    std::uint32_t add_matmap(const std::string& name, MaterialMap map, const std::string& where) {
+        if (map.cols <= 0 || map.rows <= 0 || map.texels.size() != std::size_t(map.cols) * std::size_t(map.rows))
+            throw JobError(where, 0, "material map '" + name + "': empty or inconsistent image");
+        for (std::uint32_t t : map.texels)
+            if (t >= entries_.size() || entries_[t].kind == MaterialKind::matmap)
+                throw JobError(where, 0, "material map '" + name + "': a texel names a material map or an unknown "
+                                                                   "material");
+        Entry e;
+        e.name = name;
+        e.kind = MaterialKind::matmap;
+        e.first = std::uint32_t(maps_.size());
+        maps_.push_back(std::move(map));
+        return push(std::move(e));
+    }
+
+    // --- the integrator's interface --------------------------------------------------------
+
     bool any_transparent() const {
         return std::any_of(entries_.begin(), entries_.end(),
                            [](const Entry& e) { return e.kind == MaterialKind::transparent; });
     }
+    bool any_maps() const { return !maps_.empty(); }
 
-    /// rho (transmit = false) or tau (transmit = true) of material m at the path's wavelengths.
-    SpectralBundle eval(std::uint32_t m, bool transmit, const PathWavelengths& wl) const {
+    /// The material that applies at surface coordinates uv (itself unless m is a map).
+    std::uint32_t resolve(std::uint32_t m, const Vec2r& uv) const {
+        const Entry& e = entries_[m];
+        return e.kind == MaterialKind::matmap ? maps_[e.first].at(uv.x, uv.y) : m;
+    }
+    /// Whether a resolved material lets rays through.
+    bool transparent(std::uint32_t m) const { return entries_[m].kind == MaterialKind::transparent; }
+
+    /// f(wi, wo) |cos_s(wi)| per band for a resolved material m.
+    SpectralBundle eval(std::uint32_t m, const Shading& sh, const Vec3r& wi, const PathWavelengths& wl) const {
+        const Entry& e = entries_[m];
+        if (e.kind != MaterialKind::mix) return eval_leaf(e, sh, wi, wl);
         SpectralBundle out(n_bands_, 0.f);
-        const std::size_t off = offsets_[m];
-        if (entries_[m].kind != MaterialKind::lambertian) return out;
+        for (std::uint32_t i = 0; i < e.count; ++i) {
+            const auto& [c, w] = mix_[e.first + i];
+            out += eval_leaf(entries_[c], sh, wi, wl) * w;
+        }
+        return out;
+    }
+
+    /// Solid-angle density with which sample() draws wi.
+    float pdf(std::uint32_t m, const Shading& sh, const Vec3r& wi) const {
+        const Entry& e = entries_[m];
+        if (e.kind != MaterialKind::mix) return pdf_leaf(e, sh, wi);
+        float p = 0.f;
+        for (std::uint32_t i = 0; i < e.count; ++i) p += mix_[e.first + i].second * pdf_leaf(entries_[mix_[e.first + i].first], sh, wi);
+        return p;
+    }
+
+    /// Draws wi from three uniform numbers; false when the sample carries nothing.
+    bool sample(std::uint32_t m, const Shading& sh, float u0, float u1, float u2, const PathWavelengths& wl,
+                BsdfSample& s) const {
+        const Entry& e = entries_[m];
+        if (e.kind != MaterialKind::mix) return sample_leaf(e, sh, u0, u1, u2, wl, s);
+        // one-sample selection of a component by weight, reusing u0 rescaled
+        std::uint32_t pick = e.count - 1;
+        float lo = 0.f;
+        for (std::uint32_t i = 0; i + 1 < e.count; ++i) {
+            const float w = mix_[e.first + i].second;
+            if (u0 < lo + w) { pick = i; break; }
+            lo += w;
+        }
+        const float wp = mix_[e.first + pick].second;
+        const float v0 = std::clamp((u0 - lo) / wp, 0.f, 0x1.fffffep-1f);
+        if (!sample_leaf(entries_[mix_[e.first + pick].first], sh, v0, u1, u2, wl, s)) return false;
+        s.pdf = pdf(m, sh, s.wi);
+        if (!(s.pdf > 0.f)) return false;
+        s.weight = eval(m, sh, s.wi, wl) * (1.f / s.pdf);
+        return !s.weight.is_black();
+    }
+
+    /// Per-band reflectance rho (transmit = false) or transmittance tau of a bi-Lambertian
+    /// material at the path's wavelengths.
+    SpectralBundle lambertian(std::uint32_t m, bool transmit, const PathWavelengths& wl) const {
+        const Entry& e = entries_[m];
+        if (e.kind != MaterialKind::lambertian) return SpectralBundle(n_bands_, 0.f);
+        return channel(e.values + (transmit ? stored() : 0), wl);
+    }
+
+private:
+    std::size_t stored() const { return impulse_ ? n_bands_ : grid_n_; }
+
+    /// Appends a spectrum tabulated at sample_wavelengths(); returns its offset.
+    std::size_t add_channel(const Tabulated& t) {
+        const std::size_t off = values_.size();
+        const std::size_t n = stored();
+        values_.resize(off + n);
+        for (std::size_t i = 0; i < n; ++i) {
+            const double x = impulse_ ? centres_[i] : grid_lo_ + double(i);
+            values_[off + i] = t.x.empty() ? 0.f : float(t(x));
+        }
+        return off;
+    }
+
+    std::uint32_t push(Entry e) {
+        entries_.push_back(std::move(e));
+        return std::uint32_t(entries_.size() - 1);
+    }
+
+    /// A stored spectrum at the path's wavelengths.
+    SpectralBundle channel(std::size_t off, const PathWavelengths& wl) const {
+        SpectralBundle out(n_bands_, 0.f);
+        const float* v = values_.data() + off;
         if (impulse_) {
-            const float* v = values_.data() + off + (transmit ? n_bands_ : 0);
             for (std::size_t b = 0; b < n_bands_; ++b) out[b] = v[b];
         } else {
-            const float* v = values_.data() + off + (transmit ? grid_n_ : 0);
             for (std::size_t b = 0; b < n_bands_; ++b) {
                 const double x = std::clamp(double(wl.nm[b]) - grid_lo_, 0.0, double(grid_n_ - 1));
                 const std::size_t i = std::min(std::size_t(x), grid_n_ - 2);
@@ -144,15 +299,49 @@ public:
         return out;
     }
 
-private:
+    SpectralBundle eval_leaf(const Entry& e, const Shading& sh, const Vec3r& wi, const PathWavelengths& wl) const {
+        if (e.kind == MaterialKind::lambertian) {
+            const bool t = sh.transmits(wi);
+            const Real c = lobe::consistent_cos(sh, wi, t);
+            if (!(c > Real(0))) return SpectralBundle(n_bands_, 0.f);
+            return channel(e.values + (t ? stored() : 0), wl) * float(c * Real(kInvPi));
+        }
+        return SpectralBundle(n_bands_, 0.f);
+    }
+
+    float pdf_leaf(const Entry& e, const Shading& sh, const Vec3r& wi) const {
+        if (e.kind == MaterialKind::lambertian) {
+            const bool t = sh.transmits(wi);
+            const Real c = lobe::consistent_cos(sh, wi, t);
+            return (t ? e.p_transmit : 1.f - e.p_transmit) * float(c * Real(kInvPi));
+        }
+        return 0.f;
+    }
+
+    bool sample_leaf(const Entry& e, const Shading& sh, float u0, float u1, float u2, const PathWavelengths& wl,
+                     BsdfSample& s) const {
+        if (e.kind == MaterialKind::lambertian) {
+            // hemisphere by P_T, then cosine-weighted: f |cos| / pdf = (rho or tau) / P(hemisphere)
+            const bool t = u0 < e.p_transmit;
+            const float ph = t ? e.p_transmit : 1.f - e.p_transmit;
+            Real c;
+            if (!lobe::sample_cosine(sh, t, u1, u2, s.wi, c)) return false;
+            s.weight = channel(e.values + (t ? stored() : 0), wl) * (1.f / ph);
+            s.pdf = ph * float(c * Real(kInvPi));
+            return !s.weight.is_black();
+        }
+        return false;
+    }
+
     std::size_t n_bands_;
     bool impulse_ = true;
     double grid_lo_ = 0;
     std::size_t grid_n_ = 0;
     std::vector<double> centres_;
     std::vector<Entry> entries_;
-    std::vector<std::size_t> offsets_;
-    std::vector<float> values_;  ///< per material: rho[n] then tau[n]
+    std::vector<float> values_;                          ///< per-band channels of every material
+    std::vector<std::pair<std::uint32_t, float>> mix_;   ///< (component, normalised weight)
+    std::vector<MaterialMap> maps_;
 };
 
 }  // namespace ararat
