@@ -179,6 +179,9 @@ TEST_CASE("reader errors: material library lines carry the library's file:line",
     dir.write("bad8.matlib", "srm a 0.5\nrpv r a 1 a 1\n");
     dir.write("bad9.matlib", "vpd v lai\n");
     dir.write("bad10.matlib", "bump b img.tif w\n");
+    dir.write("bad11.matlib", "# vpd\nvpd v omega=0.9 lad=1 radius=0.1 thetta=0.2\n");
+    dir.write("bad12.matlib", "vpd v omega=0.9 lad=x\n");
+    dir.write("bad13.matlib", "vpd v lad=1 radius=0.1\n");
     dir.write("img.tif", "x");
     SceneDescription d;
     auto lib = [&](const char* n) { return [&, n] { read_material_library(dir / n, d); }; };
@@ -192,6 +195,9 @@ TEST_CASE("reader errors: material library lines carry the library's file:line",
     require_error(lib("bad8.matlib"), dir / "bad8.matlib" + ":2: ", "four 'material weight' pairs");
     require_error(lib("bad9.matlib"), dir / "bad9.matlib" + ":1: ", "key=value");
     require_error(lib("bad10.matlib"), dir / "bad10.matlib" + ":1: ", "bump mode");
+    require_error(lib("bad11.matlib"), dir / "bad11.matlib" + ":2: ", "unknown vpd parameter 'thetta'");
+    require_error(lib("bad12.matlib"), dir / "bad12.matlib" + ":1: ", "'lad' needs a number");
+    require_error(lib("bad13.matlib"), dir / "bad13.matlib" + ":1: ", "'omega' missing");
     require_error([&] { read_material_library(dir / "none.matlib", d); },
                   dir / "none.matlib" + ": ", "not found");
 }

@@ -96,7 +96,7 @@ TEST_CASE("matlib: transparent, mix, rpv (both forms), vpd, bump", "[matlib]") {
                   "rpv legacy p_rho0 0.5 p_k 1 p_theta 2 p_rhoc 1\n"
                   "rpv modern rho0=rho.dat k=0.7 theta=-0.1\n"
                   "rpv modern2 theta=-0.1 rhoc=0.05 k=1.2 rho0=0.02\n"
-                  "vpd canopy omega=0.9 theta_hg=-0.1 lad=1.5 r=0.05 chi=0.3\n"
+                  "vpd canopy omega=0.9 theta=-0.1 lad=1.5 radius=0.05 chi=0.3\n"
                   "bump rough bumps.tif u\n"
                   "bump rough2 bumps.tif\n");
     SceneDescription d;

@@ -10,6 +10,7 @@
 #include <unistd.h>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <set>
 
 #include "ararat/core/error.hpp"
@@ -55,6 +56,44 @@ void check_spectrum_range(const Tabulated& f, const std::string& what, const Wav
             warnings.push_back(buf);
         }
     }
+}
+
+/// The wavelength-independent VPD parameters of a `vpd` line (the reader checked the keys and
+/// that every value but omega is a number): phase by theta (Henyey-Greenstein), a1 (two
+/// Legendre terms) or leaf_rho/leaf_tau (bi-Lambertian leaves); leaf angles by chi (Goudriaan)
+/// or kappa1/kappa2; lad, radius; multiple, hotspot (0 or 1).
+brdf::VpdParams vpd_params(const MaterialDesc& m, const std::string& where) {
+    std::map<std::string, double> v;
+    for (const auto& [k, x] : m.params)
+        if (k != "omega") v[k] = std::stod(x);
+    auto has = [&](const char* k) { return v.count(k) != 0; };
+    auto bad = [&](const std::string& msg) { throw JobError(where, 0, "material '" + m.name + "': " + msg); };
+    brdf::VpdParams p;
+    const int phases = int(has("theta")) + int(has("a1")) + int(has("leaf_rho") || has("leaf_tau"));
+    if (phases > 1) bad("give one phase function: theta (Henyey-Greenstein), a1 (Legendre) or leaf_rho/leaf_tau");
+    if (has("a1")) p.phase = brdf::VpdPhase::legendre(v["a1"]);
+    else if (has("leaf_rho") || has("leaf_tau")) p.phase = brdf::VpdPhase::bilambertian(v["leaf_rho"], v["leaf_tau"]);
+    else p.phase = brdf::VpdPhase::henyey_greenstein(has("theta") ? v["theta"] : 0.0);
+    if (has("chi") && (has("kappa1") || has("kappa2"))) bad("give chi or kappa1/kappa2, not both");
+    if (has("chi")) {
+        if (!(v["chi"] >= -0.4 && v["chi"] <= 0.6)) bad("chi = " + std::to_string(v["chi"]) + " must be in [-0.4, 0.6]");
+        const brdf::VpdKappas k = brdf::vpd_kappas_from_chi(v["chi"]);
+        p.kappa1 = k.kappa1;
+        p.kappa2 = k.kappa2;
+    } else if (has("kappa1") || has("kappa2")) {
+        if (!has("kappa1") || !has("kappa2")) bad("give both kappa1 and kappa2");
+        p.kappa1 = v["kappa1"];
+        p.kappa2 = v["kappa2"];
+    }
+    if (!has("lad")) bad("vpd parameter 'lad' (leaf area density, m^2/m^3) missing");
+    if (!has("radius")) bad("vpd parameter 'radius' (sun-fleck radius, m) missing");
+    p.lambda = v["lad"];
+    p.radius = v["radius"];
+    for (const char* flag : {"multiple", "hotspot"})
+        if (has(flag) && v[flag] != 0 && v[flag] != 1) bad(std::string(flag) + " must be 0 or 1");
+    p.multiple = !has("multiple") || v["multiple"] != 0;
+    p.hotspot = !has("hotspot") || v["hotspot"] != 0;
+    return p;
 }
 
 MaterialTable make_materials(const SceneDescription& d, const std::vector<char>& used, const WavebandSet& bands,
@@ -120,10 +159,13 @@ MaterialTable make_materials(const SceneDescription& d, const std::vector<char>&
                                          bands, warnings);
                 break;
             }
+            case MaterialDesc::Kind::rpv:
+                table.add_rpv(m.name, m.rpv_rho0, m.rpv_k, m.rpv_theta, m.rpv_rhoc, where);
+                break;
+            case MaterialDesc::Kind::vpd: table.add_vpd(m.name, m.reflectance, vpd_params(m, where), where); break;
             default:
                 throw JobError(where, 0, "material '" + m.name +
-                                             "': rpv, vpd, matmap and bump materials are parsed but not yet "
-                                             "rendered (they come with the reflectance-models work)");
+                                             "': matmap and bump materials are parsed but not yet rendered");
         }
     }
     // `ground` in a matlib and scene.ground_materials: surfaces of these materials are ground

@@ -376,20 +376,38 @@ private:
 
     void vpd(Tokens& tk) {
         const std::string_view name = need(tk, "material name (syntax: vpd NAME key=value ...)");
+        // omega may be a spectrum (V|FILE); every other parameter is one number
+        static const std::vector<std::string> keys{"omega", "theta", "a1",     "leaf_rho", "leaf_tau", "lad",
+                                                   "radius", "chi",  "kappa1", "kappa2",   "multiple", "hotspot"};
         std::vector<std::pair<std::string, std::string>> params;
+        Tabulated omega;
         std::string_view t;
         while (tk.next(t)) {
             const std::size_t eq = t.find('=');
             if (eq == std::string_view::npos || eq == 0 || eq + 1 == t.size())
                 fail("expected key=value, got " + show(t));
+            const std::string_view key = t.substr(0, eq), value = t.substr(eq + 1);
+            if (std::find(keys.begin(), keys.end(), key) == keys.end())
+                fail("unknown vpd parameter " + show(key) +
+                     " (omega, theta, a1, leaf_rho, leaf_tau, lad, radius, chi, kappa1, kappa2, multiple, hotspot)" +
+                     did_you_mean(key, keys));
             for (const auto& [k, v] : params)
-                if (k == t.substr(0, eq)) fail("vpd parameter '" + k + "' given twice");
-            params.emplace_back(std::string(t.substr(0, eq)), std::string(t.substr(eq + 1)));
+                if (k == key) fail("vpd parameter '" + k + "' given twice");
+            if (key == "omega") {
+                omega = value_or_file(key, value);
+            } else {
+                double x;
+                if (!parse_double(value, x) || !std::isfinite(x))
+                    fail("vpd parameter '" + std::string(key) + "' needs a number, got " + show(value));
+            }
+            params.emplace_back(std::string(key), std::string(value));
         }
         if (params.empty()) fail("vpd needs key=value parameters");
+        if (omega.x.empty()) fail("vpd parameter 'omega' missing (the leaves' single-scattering albedo)");
         MaterialDesc* m = define(name, MaterialDesc::Kind::vpd);
         if (!m) return;
         m->params = std::move(params);
+        m->reflectance = std::move(omega);  // vpd: omega(lambda)
     }
 
     /// `matmap NAME FILE.matmap`: the .matmap file holds `material_map: IMAGE`, `attributes:`,

@@ -6,7 +6,9 @@
 /// the set: the scene keeps them outside the hierarchy.
 #include <array>
 #include <cstddef>
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <utility>
 #include <vector>
@@ -63,15 +65,27 @@ public:
         return f(spheroids_[i]);
     }
 
-    PrimRef add(const Triangle& p) {
-        if (!triangle_normals_.empty()) triangle_normals_.push_back(kNoNormals);
-        return push(triangles_, p, PrimType::triangle);
-    }
+    PrimRef add(const Triangle& p) { return add(p, nullptr, nullptr); }
     /// Triangle with per-vertex shading normals (any length; interpolated in surface()).
     PrimRef add(const Triangle& p, const std::array<Vec3r, 3>& vertex_normals) {
-        if (triangle_normals_.empty()) triangle_normals_.assign(triangles_.size(), kNoNormals);
-        triangle_normals_.push_back(vertex_normals);
+        return add(p, &vertex_normals, nullptr);
+    }
+    /// Triangle with optional per-vertex shading normals and (u,v) coordinates (nullptr: none;
+    /// the (u,v) are then the barycentrics). Either table is stored only once some triangle
+    /// has it.
+    PrimRef add(const Triangle& p, const std::array<Vec3r, 3>* vertex_normals, const std::array<Vec2r, 3>* vertex_uv) {
+        if (vertex_normals && triangle_normals_.empty()) triangle_normals_.assign(triangles_.size(), kNoNormals);
+        if (!triangle_normals_.empty()) triangle_normals_.push_back(vertex_normals ? *vertex_normals : kNoNormals);
+        if (vertex_uv && triangle_uv_.empty()) triangle_uv_.assign(triangles_.size(), no_uv());
+        if (!triangle_uv_.empty()) triangle_uv_.push_back(vertex_uv ? *vertex_uv : no_uv());
         return push(triangles_, p, PrimType::triangle);
+    }
+    /// Per-vertex normals / (u,v) of triangle i, or nullptr.
+    const std::array<Vec3r, 3>* triangle_normals(std::uint32_t i) const {
+        return !triangle_normals_.empty() && triangle_normals_[i][0] != Vec3r(0) ? &triangle_normals_[i] : nullptr;
+    }
+    const std::array<Vec2r, 3>* triangle_uv(std::uint32_t i) const {
+        return !triangle_uv_.empty() && !std::isnan(triangle_uv_[i][0].x) ? &triangle_uv_[i] : nullptr;
     }
     PrimRef add(const Disc& p) { return push(discs_, p, PrimType::disc); }
     PrimRef add(const Sphere& p) { return push(spheres_, p, PrimType::sphere); }
@@ -106,10 +120,9 @@ public:
     SurfaceRecord surface(PrimRef p, const Ray& r, const PrimHit& hit) const {
         if (p.type() == PrimType::triangle) {
             const std::uint32_t i = p.index();
-            const Vec3r* n = nullptr;
-            if (!triangle_normals_.empty() && triangle_normals_[i][0] != Vec3r(0))
-                n = triangle_normals_[i].data();
-            return triangles_[i].surface(r, hit, n);
+            const auto* n = triangle_normals(i);
+            const auto* uv = triangle_uv(i);
+            return triangles_[i].surface(r, hit, n ? n->data() : nullptr, uv ? uv->data() : nullptr);
         }
         return visit(p, [&](const auto& prim) { return prim.surface(r, hit); });
     }
@@ -122,7 +135,7 @@ public:
     }
     /// Bytes held by the arrays (capacity, not size).
     std::size_t memory_bytes() const {
-        return bytes(triangles_) + bytes(triangle_normals_) + bytes(discs_) + bytes(spheres_) +
+        return bytes(triangles_) + bytes(triangle_normals_) + bytes(triangle_uv_) + bytes(discs_) + bytes(spheres_) +
                bytes(cylinders_) + bytes(ellipsoids_) + bytes(spheroids_) + bytes(refs_);
     }
     /// Number of primitives of one type.
@@ -160,6 +173,10 @@ public:
 
 private:
     static constexpr std::array<Vec3r, 3> kNoNormals{};
+    static std::array<Vec2r, 3> no_uv() {
+        const Real nan = std::numeric_limits<Real>::quiet_NaN();
+        return {Vec2r{nan, nan}, Vec2r{nan, nan}, Vec2r{nan, nan}};
+    }
 
     template <class T>
     PrimRef push(std::vector<T>& v, const T& p, PrimType t) {
@@ -175,6 +192,7 @@ private:
 
     std::vector<Triangle> triangles_;
     std::vector<std::array<Vec3r, 3>> triangle_normals_;
+    std::vector<std::array<Vec2r, 3>> triangle_uv_;  ///< NaN first u: none (barycentric uv)
     std::vector<Disc> discs_;
     std::vector<Sphere> spheres_;
     std::vector<Cylinder> cylinders_;

@@ -160,9 +160,10 @@ struct Triangle {
     /// error bound is that plus the rounding to Real.
     /// vertex_normals: nullptr, or 3 per-vertex shading normals (any length) interpolated with
     /// the barycentrics; ns is then flipped into ng's hemisphere (two-sided surfaces) and falls
-    /// back to ng if the interpolation vanishes.
-    SurfaceRecord surface(const Ray& /*r*/, const PrimHit& hit,
-                          const Vec3r* vertex_normals = nullptr) const {
+    /// back to ng if the interpolation vanishes. vertex_uv: nullptr (uv = the barycentrics of
+    /// v1 and v2), or 3 per-vertex (u,v) (`!local`) interpolated likewise.
+    SurfaceRecord surface(const Ray& /*r*/, const PrimHit& hit, const Vec3r* vertex_normals = nullptr,
+                          const Vec2r* vertex_uv = nullptr) const {
         const double w1 = hit.b0, w2 = hit.b1, w0 = 1.0 - w1 - w2;
         const Vec3d p0(v0), e1 = Vec3d(v1) - p0, e2 = Vec3d(v2) - p0;
         SurfaceRecord s;
@@ -177,7 +178,13 @@ struct Triangle {
             if (len2 > 0 && std::isfinite(len2))
                 s.ns = detail::unit_real(dot(ni, n) < 0 ? -ni : ni);
         }
-        s.uv = {detail::unit_interval(w1), detail::unit_interval(w2)};
+        if (vertex_uv) {
+            const double u = double(vertex_uv[0].x) * w0 + double(vertex_uv[1].x) * w1 + double(vertex_uv[2].x) * w2;
+            const double v = double(vertex_uv[0].y) * w0 + double(vertex_uv[1].y) * w1 + double(vertex_uv[2].y) * w2;
+            s.uv = {Real(u), Real(v)};
+        } else {
+            s.uv = {detail::unit_interval(w1), detail::unit_interval(w2)};
+        }
         s.material = material;
         return s;
     }

@@ -4,6 +4,9 @@
 /// set of models behind one interface, evaluated for a whole spectral bundle at once.
 ///  - bi-Lambertian (`srm`): rho applies when wi and wo are on the same side of the surface,
 ///    tau otherwise (Lewis & Muller 1992, eq. 8);
+///  - Rahman-Pinty-Verstraete (`rpv`, reflection only; materials/rpv.hpp) and Verstraete-Pinty-
+///    Dickinson (`vpd`, reflection only, for backgrounds; materials/vpd.hpp), sampled by a
+///    cosine lobe mixed with their band-averaged Henyey-Greenstein lobe;
 ///  - transparent: rays pass through;
 ///  - mix: a weighted mixture of any of the scattering models (one-sample selection by weight;
 ///    the pdf is the mixture's);
@@ -15,6 +18,7 @@
 /// scene needs): impulse-only runs store values per band; runs with RSR bands resample every
 /// spectrum on a 1 nm grid covering all RSR supports.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -26,10 +30,13 @@
 #include "ararat/core/spectrum.hpp"
 #include "ararat/core/vec.hpp"
 #include "ararat/materials/bsdf.hpp"
+#include "ararat/materials/henyey_greenstein.hpp"
+#include "ararat/materials/rpv.hpp"
+#include "ararat/materials/vpd.hpp"
 
 namespace ararat {
 
-enum class MaterialKind : std::uint8_t { lambertian, transparent, mix, matmap };
+enum class MaterialKind : std::uint8_t { lambertian, rpv, vpd, transparent, mix, matmap };
 
 /// The wavelengths one path carries: one per band (the band centre for impulse bands, an RSR
 /// sample otherwise).
@@ -57,7 +64,10 @@ public:
         float p_transmit = 0.f;  ///< bi-Lambertian: probability of sampling the transmission side
         bool ground = false;     ///< surfaces of this material are ground (single-uncollided tally)
         std::size_t values = 0;  ///< first per-band channel in values_
-        std::uint32_t first = 0, count = 0;  ///< mix: components in mix_; matmap: index in maps_
+        std::uint32_t first = 0, count = 0;  ///< mix: components in mix_; matmap: index in maps_;
+                                             ///< vpd: index in vpd_
+        float lobe_g = 0.f;  ///< rpv, vpd: band-averaged Henyey-Greenstein asymmetry of the sampling lobe
+        float lobe_p = 0.f;  ///< probability of sampling that lobe (else cosine-weighted)
     };
 
     /// bands: the run's wavebands.
@@ -136,6 +146,70 @@ public:
         // Guard against P_T so close to 0 or 1 that weights explode: clamp into [1e-3, 1-1e-3].
         if (has_t && has_r) pt = std::clamp(pt, 1e-3, 1.0 - 1e-3);
         e.p_transmit = float(pt);
+        return push(std::move(e));
+    }
+
+    /// Adds an RPV material from its four parameter spectra (rhoc empty: rhoc = rho0).
+    /// Throws JobError for parameters that rpv_check refuses (energy: directional albedo > 1 at
+    /// some incidence) at any tabulated wavelength.
+    std::uint32_t add_rpv(const std::string& name, const Tabulated& rho0, const Tabulated& k, const Tabulated& theta,
+                          const Tabulated& rhoc, const std::string& where) {
+        Entry e;
+        e.name = name;
+        e.kind = MaterialKind::rpv;
+        e.values = add_channel(rho0);
+        add_channel(k);
+        add_channel(theta);
+        add_channel(rhoc.x.empty() ? rho0 : rhoc);
+        const std::size_t n = stored();
+        const std::vector<double> wl = sample_wavelengths();
+        std::vector<std::array<float, 4>> seen;
+        for (std::size_t i = 0; i < n; ++i) {
+            const std::array<float, 4> q{values_[e.values + i], values_[e.values + n + i], values_[e.values + 2 * n + i],
+                                         values_[e.values + 3 * n + i]};
+            if (std::find(seen.begin(), seen.end(), q) != seen.end()) continue;
+            seen.push_back(q);
+            const std::string msg = brdf::rpv_check({q[0], q[1], q[2], q[3]});
+            if (!msg.empty())
+                throw JobError(where, 0, "material '" + name + "' at " + std::to_string(wl[i]) + " nm: " + msg);
+        }
+        set_lobe(e, theta);
+        return push(std::move(e));
+    }
+
+    /// Adds a VPD material: omega(lambda) and the other (wavelength-independent) parameters in p
+    /// (p.omega is ignored). Throws JobError for parameters vpd_check refuses and for a
+    /// directional albedo above 1 at the largest omega (the albedo grows with omega).
+    std::uint32_t add_vpd(const std::string& name, const Tabulated& omega, brdf::VpdParams p, const std::string& where) {
+        Entry e;
+        e.name = name;
+        e.kind = MaterialKind::vpd;
+        e.values = add_channel(omega);
+        const std::size_t n = stored();
+        float hi = 0.f;
+        std::size_t hi_at = 0;
+        for (std::size_t i = 0; i < n; ++i) {
+            p.omega = values_[e.values + i];
+            const std::string msg = brdf::vpd_check(p);
+            if (!msg.empty())
+                throw JobError(where, 0, "material '" + name + "' at " + std::to_string(sample_wavelengths()[i]) +
+                                             " nm: " + msg);
+            if (values_[e.values + i] > hi) { hi = values_[e.values + i]; hi_at = i; }
+        }
+        p.omega = hi;
+        double a = 0;
+        for (double mu : brdf::rpv_albedo_grid())
+            a = std::max(a, brdf::detail::directional_albedo(
+                                [&p](const Vec3d& wi, const Vec3d& wo) { return brdf::vpd_brf(p, wi, wo); }, mu, 24, 48));
+        if (a > 1.0)
+            throw JobError(where, 0, "material '" + name + "' at " + std::to_string(sample_wavelengths()[hi_at]) +
+                                         " nm: vpd parameters create energy: directional albedo " + std::to_string(a) +
+                                         " > 1 for incidence zeniths up to 89 degrees (lower omega, or set multiple=0)");
+        e.first = std::uint32_t(vpd_.size());
+        vpd_.push_back(p);
+        Tabulated g;
+        if (p.phase.kind == brdf::VpdPhaseKind::henyey_greenstein) g = Tabulated{{0.0}, {p.phase.asymmetry}};
+        set_lobe(e, g);
         return push(std::move(e));
     }
 
@@ -306,7 +380,48 @@ private:
             if (!(c > Real(0))) return SpectralBundle(n_bands_, 0.f);
             return channel(e.values + (t ? stored() : 0), wl) * float(c * Real(kInvPi));
         }
-        return SpectralBundle(n_bands_, 0.f);
+        SpectralBundle out(n_bands_, 0.f);
+        if (e.kind != MaterialKind::rpv && e.kind != MaterialKind::vpd) return out;
+        // reflection only, in the shading frame
+        if (sh.transmits(wi)) return out;
+        const Vec3d li(sh.frame.to_local(wi)), lo(sh.frame.to_local(sh.wo));
+        if (!(li.z > 0) || !(lo.z > 0)) return out;
+        const double scale = li.z * kInvPi;  // BRF / pi * cos
+        if (e.kind == MaterialKind::rpv) {
+            const std::size_t n = stored();
+            const SpectralBundle r0 = channel(e.values, wl), k = channel(e.values + n, wl),
+                                 th = channel(e.values + 2 * n, wl), rc = channel(e.values + 3 * n, wl);
+            for (std::size_t b = 0; b < n_bands_; ++b)
+                out[b] = float(brdf::rpv_brf({r0[b], k[b], th[b], rc[b]}, li, lo) * scale);
+        } else {
+            brdf::VpdParams p = vpd_[e.first];
+            const SpectralBundle om = channel(e.values, wl);
+            for (std::size_t b = 0; b < n_bands_; ++b) {
+                p.omega = om[b];
+                out[b] = float(brdf::vpd_brf(p, li, lo) * scale);
+            }
+        }
+        return out;
+    }
+
+    /// rpv, vpd: band-averaged HG asymmetry of the sampling lobe and its probability.
+    void set_lobe(Entry& e, const Tabulated& g) const {
+        double sum = 0;
+        for (double c : centres_) sum += g.x.empty() ? 0.0 : g(c);
+        const double mean = centres_.empty() ? 0.0 : sum / double(centres_.size());
+        e.lobe_g = float(std::clamp(mean, -0.95, 0.95));
+        e.lobe_p = std::abs(mean) >= 0.05 ? 0.5f : 0.f;
+    }
+
+    /// Density of the rpv/vpd sampling: (1 - p) cos/pi + p HG(-wo . wi; g), on the reflection
+    /// side above the shading hemisphere only.
+    float pdf_reflection_lobe(const Entry& e, const Shading& sh, const Vec3r& wi) const {
+        if (sh.transmits(wi)) return 0.f;
+        const Vec3d li(sh.frame.to_local(wi)), lo(sh.frame.to_local(sh.wo));
+        if (!(li.z > 0)) return 0.f;
+        double p = (1.0 - double(e.lobe_p)) * li.z * kInvPi;
+        if (e.lobe_p > 0) p += double(e.lobe_p) * brdf::hg_pdf(-lo, double(e.lobe_g), li);
+        return float(p);
     }
 
     float pdf_leaf(const Entry& e, const Shading& sh, const Vec3r& wi) const {
@@ -315,6 +430,7 @@ private:
             const Real c = lobe::consistent_cos(sh, wi, t);
             return (t ? e.p_transmit : 1.f - e.p_transmit) * float(c * Real(kInvPi));
         }
+        if (e.kind == MaterialKind::rpv || e.kind == MaterialKind::vpd) return pdf_reflection_lobe(e, sh, wi);
         return 0.f;
     }
 
@@ -330,7 +446,21 @@ private:
             s.pdf = ph * float(c * Real(kInvPi));
             return !s.weight.is_black();
         }
-        return false;
+        if (e.kind != MaterialKind::rpv && e.kind != MaterialKind::vpd) return false;
+        if (e.lobe_p > 0 && u0 < e.lobe_p) {
+            const Vec3d lo(sh.frame.to_local(sh.wo));
+            const Vec3d d = brdf::hg_sample(-lo, double(e.lobe_g), double(u1), double(u2));
+            if (!(d.z > 0)) return false;
+            s.wi = normalize(sh.frame.to_world(Vec3r(d)));
+        } else {
+            Real c;
+            if (!lobe::sample_cosine(sh, false, u1, u2, s.wi, c)) return false;
+        }
+        if (sh.transmits(s.wi)) return false;
+        s.pdf = pdf_reflection_lobe(e, sh, s.wi);
+        if (!(s.pdf > 0.f)) return false;
+        s.weight = eval_leaf(e, sh, s.wi, wl) * (1.f / s.pdf);
+        return !s.weight.is_black();
     }
 
     std::size_t n_bands_;
@@ -342,6 +472,7 @@ private:
     std::vector<float> values_;                          ///< per-band channels of every material
     std::vector<std::pair<std::uint32_t, float>> mix_;   ///< (component, normalised weight)
     std::vector<MaterialMap> maps_;
+    std::vector<brdf::VpdParams> vpd_;  ///< per vpd material (omega in its channel)
 };
 
 }  // namespace ararat

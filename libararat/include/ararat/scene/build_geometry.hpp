@@ -287,6 +287,7 @@ SceneGeometry build_scene_geometry(const SceneDescription& d, const BuildSceneOp
     std::vector<PrototypeParts> parts(plans.size());
     std::vector<Plane> planes;
     const bool have_normals = !d.vertex_normals.empty();
+    const bool have_uv = !d.vertex_uv.empty();  // `!local u v`: per-vertex (u,v) of facets
     for (std::uint32_t idx : pl.order_) {
         const auto& plan = plans[idx];
         PrototypeParts& out = parts[plans[idx].order];
@@ -322,8 +323,28 @@ SceneGeometry build_scene_geometry(const SceneDescription& d, const BuildSceneOp
                         n[std::size_t(k)] = Vec3r(normalize(detail::transform_normal(t, nk)));
                     }
                 }
-                if (normals) ps.add(tri, n);
-                else ps.add(tri);
+                int n_uv = 0;
+                std::array<Vec2r, 3> uv{};
+                for (int k = 0; have_uv && k < 3; ++k) {
+                    const Vec2d q = tr.v[k] < d.vertex_uv.size() ? d.vertex_uv[tr.v[k]] : Vec2d(NAN, NAN);
+                    if (std::isfinite(q.x) && std::isfinite(q.y)) {
+                        uv[std::size_t(k)] = Vec2r(Real(q.x), Real(q.y));
+                        ++n_uv;
+                    }
+                }
+                const bool has_uv = n_uv == 3;
+                // a mapped facet with `!local` on some of its vertices only: its (u,v) are undefined
+                if (n_uv > 0 && n_uv < 3 && tr.tag.material < d.materials.size() &&
+                    (d.materials[tr.tag.material].kind == MaterialDesc::Kind::matmap ||
+                     d.materials[tr.tag.material].kind == MaterialDesc::Kind::bump))
+                {
+                    std::string msg = "uses the mapped material '";
+                    msg += d.materials[tr.tag.material].name;
+                    msg += "' but only some of its vertices have '!local u v' (give all three, or none for "
+                           "barycentric (u,v))";
+                    check("triangle", i, msg.c_str());
+                }
+                ps.add(tri, normals ? &n : nullptr, has_uv ? &uv : nullptr);
             }
             for (auto i : gp.discs) {
                 const auto& x = d.discs[i];

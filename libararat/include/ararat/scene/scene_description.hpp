@@ -89,7 +89,7 @@ struct MaterialDesc {
     std::vector<double> weights;
     // rpv: parameter spectra rho0, k, theta (HG asymmetry), rho_c.
     Tabulated rpv_rho0, rpv_k, rpv_theta, rpv_rhoc;
-    // vpd: key=value pairs as written.
+    // vpd: key=value pairs as written (checked by the reader); reflectance holds omega(lambda).
     std::vector<std::pair<std::string, std::string>> params;
     // matmap / bump: image file (resolved), DN -> material name lines, bump mode.
     std::string image;

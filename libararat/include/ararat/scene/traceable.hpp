@@ -477,13 +477,13 @@ private:
         for (int t = 0; t < kPrimTypeCount; ++t) ps.reserve(PrimType(t), pr.primitives.count(PrimType(t)));
         std::vector<accel::Instance> inst;
         inst.reserve(pr.instances.size());
-        const auto& normals = pr.primitives.triangle_normals();
         for (std::uint32_t item : leaf_items) {
             if (item < np) {
                 new_index[item] = std::uint32_t(ps.size());
                 const PrimRef r = pr.primitives.ref(item);
-                if (r.type() == PrimType::triangle && !normals.empty() && normals[r.index()][0] != Vec3r(0))
-                    ps.add(pr.primitives.triangles()[r.index()], normals[r.index()]);
+                if (r.type() == PrimType::triangle)
+                    ps.add(pr.primitives.triangles()[r.index()], pr.primitives.triangle_normals(r.index()),
+                           pr.primitives.triangle_uv(r.index()));
                 else
                     pr.primitives.visit(r, [&](const auto& prim) { ps.add(prim); });
             } else {
