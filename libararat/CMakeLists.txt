@@ -40,6 +40,7 @@ target_link_libraries(ararat_bench INTERFACE ararat::parallel)
 #   ararat_adapter(<name> <folder> [deps...])  -> target ararat_<name>, alias ararat::<name>
 function(ararat_adapter name folder)
   file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${folder}/*.cpp)
+  list(REMOVE_ITEM _src ${ARARAT_STD_ONLY_SOURCES})   # built in their own targets (below)
   if(NOT _src)
     return()
   endif()
@@ -52,6 +53,16 @@ function(ararat_adapter name folder)
 endfunction()
 
 set(ARARAT_ADAPTERS "")
+# hipl: the HIPL (HIPS) image reader and writer, src/image/hipl.cpp. It needs the standard
+# library only, so it is its own target, built with or without ARARAT_WITH_HEAVY, and left out
+# of ararat_image's sources; ararat_image links it and hands .hips files to it.
+set(ARARAT_STD_ONLY_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/image/hipl.cpp)
+add_library(ararat_hipl STATIC ${ARARAT_STD_ONLY_SOURCES})
+add_library(ararat::hipl ALIAS ararat_hipl)
+target_link_libraries(ararat_hipl PUBLIC ararat::core)
+target_compile_options(ararat_hipl PRIVATE ${ARARAT_WARNINGS})
+set_target_properties(ararat_hipl PROPERTIES POSITION_INDEPENDENT_CODE ON)
+list(APPEND ARARAT_ADAPTERS ararat::hipl)
 # scene_io: the extended-Wavefront and material-library readers (std only).
 ararat_adapter(scene_io scene_io)
 # job: job loader (toml++), results writer (nlohmann-json), scene building, render loop (oneTBB).
@@ -69,6 +80,7 @@ if(ARARAT_WITH_HEAVY)
   endforeach()
   find_package(GDAL 3.6 REQUIRED CONFIG)
   ararat_adapter(image image OpenImageIO::OpenImageIO)
+  target_link_libraries(ararat_image PUBLIC ararat::hipl)
   ararat_adapter(gdal gdal GDAL::GDAL)
   file(GLOB _vtk_src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/vtk/*.cpp)
   if(_vtk_src)
