@@ -418,8 +418,8 @@ JobSpec read(const toml::table& root, const Where& w, const fs::path& base) {
         j.output.image = r.path(*n, "output.image", false);
         std::string ext = fs::path(j.output.image).extension().string();
         for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-        if (ext != ".exr" && ext != ".tif" && ext != ".tiff")
-            throw w.at(*n, "output.image must end in .exr, .tif or .tiff (multi-band float images)");
+        if (ext != ".exr" && ext != ".tif" && ext != ".tiff" && ext != ".hips")
+            throw w.at(*n, "output.image must end in .exr, .tif, .tiff or .hips (multi-band float images)");
     }
     warn_unused_keys(r, w, j);
     validate_job(j);
@@ -529,8 +529,8 @@ void validate_job(const JobSpec& j) {
     if (!j.output.image.empty()) {
         std::string ext = fs::path(j.output.image).extension().string();
         for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-        if (ext != ".exr" && ext != ".tif" && ext != ".tiff")
-            fail("output.image must end in .exr, .tif or .tiff (multi-band float images)");
+        if (ext != ".exr" && ext != ".tif" && ext != ".tiff" && ext != ".hips")
+            fail("output.image must end in .exr, .tif, .tiff or .hips (multi-band float images)");
         if (j.sensor.type == "albedo") fail("output.image: the albedo sensor makes no image (use brf or perspective)");
     }
 }

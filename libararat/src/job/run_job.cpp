@@ -172,7 +172,7 @@ ViewResult view_result(const TallyStats& s, double zen, double az) {
 bool is_image_file(const std::string& path) {
     std::string ext = std::filesystem::path(path).extension().string();
     for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-    return ext == ".exr" || ext == ".tif" || ext == ".tiff" || ext == ".hdr" || ext == ".fits";
+    return ext == ".exr" || ext == ".tif" || ext == ".tiff" || ext == ".hdr" || ext == ".fits" || ext == ".hips";
 }
 
 /// A sky map image: zenith rows (top = zenith) x azimuth columns (from north, clockwise), one
