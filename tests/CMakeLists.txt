@@ -17,7 +17,7 @@ set(ARARAT_TEST_DEPS_info    ararat::scene_io)
 set(ARARAT_TEST_DEPS_scene   ararat::scene_io)
 set(ARARAT_TEST_DEPS_job     ararat::job ararat::scene_io ararat::image)
 set(ARARAT_TEST_DEPS_render  ararat::job ararat::scene_io ararat::image)
-set(ARARAT_TEST_DEPS_image   ararat::image)
+set(ARARAT_TEST_DEPS_image   ararat::hipl ararat::image)
 set(ARARAT_TEST_DEPS_accel   ararat::scene_io)
 set(ARARAT_TEST_DEPS_bench   ararat::bench)
 
