@@ -66,7 +66,7 @@ list(APPEND ARARAT_ADAPTERS ararat::hipl)
 # scene_io: the extended-Wavefront and material-library readers (std only).
 ararat_adapter(scene_io scene_io)
 # job: job loader (toml++), results writer (nlohmann-json), scene building, render loop (oneTBB).
-ararat_adapter(job job tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json ararat::parallel $<TARGET_NAME_IF_EXISTS:ararat_scene_io>
+ararat_adapter(job job tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json ararat::parallel ararat::hipl $<TARGET_NAME_IF_EXISTS:ararat_scene_io>
                $<TARGET_NAME_IF_EXISTS:ararat_image>)
 if(ARARAT_WITH_HEAVY)
   find_package(OpenImageIO 2.4 REQUIRED CONFIG)

@@ -108,3 +108,29 @@ TEST_CASE("PrimitiveSet: per-triangle vertex normals, only where given", "[geome
         CHECK(sp.ns == sp.ng);
     }
 }
+
+TEST_CASE("PrimitiveSet: per-triangle (u,v) (`!local`), only where given, from the first triangle on", "[geometry]") {
+    // The first triangle added carries (u,v): its table entry must exist (it once did not).
+    for (bool uv_first : {true, false}) {
+        PrimitiveSet set;
+        const Triangle t{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, 0};
+        const std::array<Vec2r, 3> uv{Vec2r{0.2f, 0.1f}, Vec2r{0.6f, 0.1f}, Vec2r{0.2f, 0.9f}};
+        const PrimRef plain = uv_first ? PrimRef{} : set.add(t);
+        const PrimRef mapped = set.add(t, nullptr, &uv);
+        const PrimRef after = set.add(t);
+        REQUIRE(set.triangle_uv(mapped.index()) != nullptr);
+        CHECK(set.triangle_uv(after.index()) == nullptr);
+        CHECK(set.triangle_normals(mapped.index()) == nullptr);
+        const Ray r = make_ray({0.25, 0.5, 1}, {0, 0, -1});  // barycentrics w1 = 0.25, w2 = 0.5
+        PrimHit h;
+        REQUIRE(set.intersect(mapped, r, h));
+        const SurfaceRecord s = set.surface(mapped, r, h);
+        CHECK(double(s.uv.x) == Approx(0.2 * 0.25 + 0.6 * 0.25 + 0.2 * 0.5).margin(1e-6));
+        CHECK(double(s.uv.y) == Approx(0.1 * 0.25 + 0.1 * 0.25 + 0.9 * 0.5).margin(1e-6));
+        REQUIRE(set.intersect(after, r, h));
+        const SurfaceRecord sb = set.surface(after, r, h);  // barycentric (u,v)
+        CHECK(double(sb.uv.x) == Approx(0.25).margin(1e-6));
+        CHECK(double(sb.uv.y) == Approx(0.5).margin(1e-6));
+        if (!uv_first) CHECK(set.triangle_uv(plain.index()) == nullptr);
+    }
+}

@@ -140,3 +140,38 @@ TEST_CASE("run_job: a good result JSON is never replaced by a failed run", "[ren
     CHECK(read_file((t.d / "r.json").string()) == good);
     CHECK(temp_files(t) == 0);  // no temporary files left behind
 }
+
+TEST_CASE("run_job: bad reflectance models and material maps are refused before tracing", "[render]") {
+    Dir t;
+    t.put("job.toml", kJob);
+    t.put("s.obj", "v 0 0 1\nv 0 0 0\nusemtl soil\nplane -2 -1\n");
+    // RPV parameters that create energy (albedo 1.59 at normal incidence): refused, not clamped
+    t.put("m.matlib", "# rpv\nrpv soil rho0=0.9 k=0.3 theta=-0.3\n");
+    std::string e = t.error();
+    CHECK(e.find("m.matlib:2:") != std::string::npos);
+    CHECK(e.find("'soil'") != std::string::npos);
+    CHECK(e.find("albedo") != std::string::npos);
+    // VPD: missing keys, conflicting leaf-angle keys, energy at omega = 1
+    t.put("m.matlib", "vpd soil omega=0.5 lad=1\n");
+    CHECK(t.error().find("'radius'") != std::string::npos);
+    t.put("m.matlib", "vpd soil omega=0.5 lad=1 radius=0.1 chi=0 kappa1=0.5 kappa2=0\n");
+    CHECK(t.error().find("chi or kappa1/kappa2") != std::string::npos);
+    t.put("m.matlib", "vpd soil omega=1 lad=1 radius=0.1\n");
+    e = t.error();
+    CHECK(e.find("m.matlib:1:") != std::string::npos);
+    CHECK(e.find("albedo") != std::string::npos);
+    // a material map whose image cannot be read, and one with a DN no line names
+    t.put("m.matlib", "srm leaf 0.4\nmatmap soil map.matmap\n");
+    t.put("map.matmap", "material_map: map.tif\nattributes:\n0 leaf\n255 TRANSPARENT\n");
+    t.put("map.tif", "not an image");
+    e = t.error();
+    CHECK(e.find("map.tif") != std::string::npos);
+    t.put("map.pgm", std::string("P5\n2 1\n255\n") + char(0) + char(7));
+    t.put("map.matmap", "material_map: map.pgm\nattributes:\n0 leaf\n255 TRANSPARENT\n");
+    e = t.error();
+    CHECK(e.find("map.pgm") != std::string::npos);
+    CHECK(e.find("DN 7") != std::string::npos);
+    // a mix may not hold a cut-out
+    t.put("m.matlib", "srm leaf 0.4\nmix soil leaf 0.5 TRANSPARENT 0.5\n");
+    CHECK(t.error().find("cannot hold") != std::string::npos);
+}

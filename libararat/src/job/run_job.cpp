@@ -15,11 +15,13 @@
 
 #include "ararat/core/error.hpp"
 #include "ararat/core/version.hpp"
+#include "ararat/image/hipl.hpp"
 #include "ararat/image/image_io.hpp"
 #include "ararat/integrator/periodic.hpp"
 #include "ararat/integrator/render.hpp"
 #include "ararat/io/results.hpp"
 #include "ararat/io/scene_reader.hpp"
+#include "ararat/scene/build_materials.hpp"
 #include "parallel/parallel_tbb.hpp"
 #include "ray_recorder.hpp"
 #include "scene_adapter.hpp"
@@ -34,156 +36,28 @@ Tabulated spectrum(const SpectrumSpec& s) {
     return Tabulated{{500.0}, {s.value}};
 }
 
-/// Materials of the scene, in the scene's index order. Used materials must be defined and
-/// supported; unused ones become black placeholders.
-/// The wavelength range a band samples: its centre (impulse) or its RSR support.
-std::pair<double, double> band_range(const Waveband& b) {
-    if (b.is_impulse()) return {b.centre_nm, b.centre_nm};
-    return {b.rsr.x.front(), b.rsr.x.back()};
-}
 
-/// A warning when a band reaches outside a tabulated spectrum (its end values are used there).
-void check_spectrum_range(const Tabulated& f, const std::string& what, const WavebandSet& bands,
-                          std::vector<std::string>& warnings) {
-    if (f.x.size() < 2) return;  // a constant
-    for (const auto& b : bands.bands) {
-        const auto [lo, hi] = band_range(b);
-        if (lo < f.x.front() - 1e-9 || hi > f.x.back() + 1e-9) {
-            char buf[256];
-            std::snprintf(buf, sizeof buf, "%s: band '%s' (%g-%g nm) reaches outside its spectrum (%g-%g nm); "
-                          "the value at the nearest end is used there", what.c_str(), b.name.c_str(), lo, hi,
-                          f.x.front(), f.x.back());
-            warnings.push_back(buf);
-        }
+/// An image's first channel (a HIPL file's first frame) as raw digital numbers.
+DnImage load_dn_image(const std::string& path) {
+    DnImage out;
+    if (image::is_hipl_file(path)) {
+        const image::HiplImage h = image::read_hipl(path);
+        out.cols = h.cols;
+        out.rows = h.rows;
+        out.dn.assign(h.values.begin(), h.values.begin() + std::ptrdiff_t(std::size_t(h.rows) * std::size_t(h.cols)));
+        return out;
     }
-}
-
-/// The wavelength-independent VPD parameters of a `vpd` line (the reader checked the keys and
-/// that every value but omega is a number): phase by theta (Henyey-Greenstein), a1 (two
-/// Legendre terms) or leaf_rho/leaf_tau (bi-Lambertian leaves); leaf angles by chi (Goudriaan)
-/// or kappa1/kappa2; lad, radius; multiple, hotspot (0 or 1).
-brdf::VpdParams vpd_params(const MaterialDesc& m, const std::string& where) {
-    std::map<std::string, double> v;
-    for (const auto& [k, x] : m.params)
-        if (k != "omega") v[k] = std::stod(x);
-    auto has = [&](const char* k) { return v.count(k) != 0; };
-    auto bad = [&](const std::string& msg) { throw JobError(where, 0, "material '" + m.name + "': " + msg); };
-    brdf::VpdParams p;
-    const int phases = int(has("theta")) + int(has("a1")) + int(has("leaf_rho") || has("leaf_tau"));
-    if (phases > 1) bad("give one phase function: theta (Henyey-Greenstein), a1 (Legendre) or leaf_rho/leaf_tau");
-    if (has("a1")) p.phase = brdf::VpdPhase::legendre(v["a1"]);
-    else if (has("leaf_rho") || has("leaf_tau")) p.phase = brdf::VpdPhase::bilambertian(v["leaf_rho"], v["leaf_tau"]);
-    else p.phase = brdf::VpdPhase::henyey_greenstein(has("theta") ? v["theta"] : 0.0);
-    if (has("chi") && (has("kappa1") || has("kappa2"))) bad("give chi or kappa1/kappa2, not both");
-    if (has("chi")) {
-        if (!(v["chi"] >= -0.4 && v["chi"] <= 0.6)) bad("chi = " + std::to_string(v["chi"]) + " must be in [-0.4, 0.6]");
-        const brdf::VpdKappas k = brdf::vpd_kappas_from_chi(v["chi"]);
-        p.kappa1 = k.kappa1;
-        p.kappa2 = k.kappa2;
-    } else if (has("kappa1") || has("kappa2")) {
-        if (!has("kappa1") || !has("kappa2")) bad("give both kappa1 and kappa2");
-        p.kappa1 = v["kappa1"];
-        p.kappa2 = v["kappa2"];
-    }
-    if (!has("lad")) bad("vpd parameter 'lad' (leaf area density, m^2/m^3) missing");
-    if (!has("radius")) bad("vpd parameter 'radius' (sun-fleck radius, m) missing");
-    p.lambda = v["lad"];
-    p.radius = v["radius"];
-    for (const char* flag : {"multiple", "hotspot"})
-        if (has(flag) && v[flag] != 0 && v[flag] != 1) bad(std::string(flag) + " must be 0 or 1");
-    p.multiple = !has("multiple") || v["multiple"] != 0;
-    p.hotspot = !has("hotspot") || v["hotspot"] != 0;
-    return p;
-}
-
-MaterialTable make_materials(const SceneDescription& d, const std::vector<char>& used, const WavebandSet& bands,
-                             const std::vector<std::string>& ground_materials, const std::string& job_source,
-                             std::vector<std::string>& warnings) {
-    MaterialTable table(bands);
-    for (std::uint32_t i = 0; i < d.materials.size(); ++i) {
-        const MaterialDesc& m = d.materials[i];
-        const std::string where = m.loc.line ? d.location(m.loc) : (d.files.empty() ? "" : d.files[0]);
-        if (!used[i]) {
-            table.add_lambertian(m.name, {}, {}, -1, where);
-            continue;
-        }
-        if (!m.defined)
-            throw JobError(d.files.empty() ? "" : d.files[0], 0,
-                           "material '" + m.name + "' is used by the scene but defined in none of its material "
-                           "libraries (add it to a matlib, or list the library in [scene] materials)");
-        switch (m.kind) {
-            case MaterialDesc::Kind::srm:
-                table.add_lambertian(m.name, m.reflectance, m.transmittance, m.p_transmit, where);
-                check_spectrum_range(m.reflectance, where + ": material '" + m.name + "'", bands, warnings);
-                if (!m.transmittance.x.empty())
-                    check_spectrum_range(m.transmittance, where + ": material '" + m.name + "' (transmittance)",
-                                         bands, warnings);
-                break;
-            case MaterialDesc::Kind::transparent: table.add_transparent(m.name); break;
-            case MaterialDesc::Kind::mix: {
-                // A mixture of bi-Lambertian materials is bi-Lambertian with the weighted
-                // spectra (weights normalised to sum 1); evaluated on the union of wavelengths.
-                // Any other mixture is a mixture model (one-sample selection by weight).
-                const bool all_srm = std::all_of(m.components.begin(), m.components.end(), [&](std::uint32_t c) {
-                    return d.materials[c].kind == MaterialDesc::Kind::srm;
-                });
-                if (!all_srm) {
-                    table.add_mix(m.name, m.components, m.weights, where);
-                    break;
-                }
-                std::set<double> xs;
-                double wsum = 0;
-                for (std::size_t c = 0; c < m.components.size(); ++c) {
-                    const MaterialDesc& k = d.materials[m.components[c]];
-                    xs.insert(k.reflectance.x.begin(), k.reflectance.x.end());
-                    xs.insert(k.transmittance.x.begin(), k.transmittance.x.end());
-                    wsum += m.weights[c];
-                }
-                if (!(wsum > 0)) throw JobError(where, 0, "material '" + m.name + "': mix weights sum to zero");
-                Tabulated r, t;
-                for (double x : xs) {
-                    double rv = 0, tv = 0;
-                    for (std::size_t c = 0; c < m.components.size(); ++c) {
-                        const MaterialDesc& k = d.materials[m.components[c]];
-                        rv += m.weights[c] / wsum * (k.reflectance.x.empty() ? 0.0 : k.reflectance(x));
-                        tv += m.weights[c] / wsum * (k.transmittance.x.empty() ? 0.0 : k.transmittance(x));
-                    }
-                    r.x.push_back(x), r.y.push_back(rv);
-                    t.x.push_back(x), t.y.push_back(tv);
-                }
-                table.add_lambertian(m.name, r, t, -1, where);
-                for (std::size_t c = 0; c < m.components.size(); ++c)
-                    check_spectrum_range(d.materials[m.components[c]].reflectance,
-                                         where + ": material '" + m.name + "' (component '" +
-                                             d.materials[m.components[c]].name + "')",
-                                         bands, warnings);
-                break;
-            }
-            case MaterialDesc::Kind::rpv:
-                table.add_rpv(m.name, m.rpv_rho0, m.rpv_k, m.rpv_theta, m.rpv_rhoc, where);
-                break;
-            case MaterialDesc::Kind::vpd: table.add_vpd(m.name, m.reflectance, vpd_params(m, where), where); break;
-            default:
-                throw JobError(where, 0, "material '" + m.name +
-                                             "': matmap and bump materials are parsed but not yet rendered");
-        }
-    }
-    // `ground` in a matlib and scene.ground_materials: surfaces of these materials are ground
-    for (std::uint32_t i = 0; i < d.materials.size(); ++i)
-        if (d.materials[i].ground) table.set_ground(i, true);
-    for (const auto& g : ground_materials) {
-        std::uint32_t found = kNone;
-        for (std::uint32_t i = 0; i < d.materials.size(); ++i)
-            if (d.materials[i].name == g) found = i;
-        if (found == kNone) {
-            std::string names;
-            for (const auto& m : d.materials) names += (names.empty() ? "" : ", ") + m.name;
-            throw JobError(job_source, 0, "scene.ground_materials: no material '" + g + "' in the scene (it has: " +
-                                              names + ")");
-        }
-        table.set_ground(found, true);
-    }
-    return table;
+#if ARARAT_HAVE_IMAGE
+    const image::ImageData im = image::read_image(path, 0, image::PixelValues::raw);
+    out.cols = im.width;
+    out.rows = im.height;
+    out.dn.resize(std::size_t(im.width) * std::size_t(im.height));
+    for (int y = 0; y < im.height; ++y)
+        for (int x = 0; x < im.width; ++x) out.dn[std::size_t(y) * std::size_t(im.width) + std::size_t(x)] = im.at(x, y, 0);
+    return out;
+#else
+    throw IoError(path, 0, "not a HIPL image, and this build has no OpenImageIO to read other formats");
+#endif
 }
 
 Estimate estimate(const TallyStats& s, const RunningStat& (TallyStats::*f)(std::size_t) const) {
@@ -430,7 +304,11 @@ RunResult run_job(const JobSpec& job, const RunOptions& opt) {
     const SceneDescription d = read_scene(job.scene.objects, ro);
     for (const auto& w : d.warnings) res.warnings.push_back(w);
     const std::vector<char> used = materials_used_by_primitives(d);
-    const MaterialTable mats = make_materials(d, used, bands, job.scene.ground_materials, job.source, res.warnings);
+    MaterialBuildOptions mopt;
+    mopt.ground_materials = job.scene.ground_materials;
+    mopt.job_source = job.source;
+    mopt.load_dn_image = load_dn_image;
+    const MaterialTable mats = build_materials(d, used, bands, mopt, res.warnings);
     std::optional<tbb::global_control> limit;
     const int threads = opt.dump_rays_dir.empty() ? opt.threads : 1;
     if (threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, std::size_t(threads));

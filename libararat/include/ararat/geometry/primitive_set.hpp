@@ -75,9 +75,10 @@ public:
     /// has it.
     PrimRef add(const Triangle& p, const std::array<Vec3r, 3>* vertex_normals, const std::array<Vec2r, 3>* vertex_uv) {
         if (vertex_normals && triangle_normals_.empty()) triangle_normals_.assign(triangles_.size(), kNoNormals);
-        if (!triangle_normals_.empty()) triangle_normals_.push_back(vertex_normals ? *vertex_normals : kNoNormals);
+        if (vertex_normals || !triangle_normals_.empty())
+            triangle_normals_.push_back(vertex_normals ? *vertex_normals : kNoNormals);
         if (vertex_uv && triangle_uv_.empty()) triangle_uv_.assign(triangles_.size(), no_uv());
-        if (!triangle_uv_.empty()) triangle_uv_.push_back(vertex_uv ? *vertex_uv : no_uv());
+        if (vertex_uv || !triangle_uv_.empty()) triangle_uv_.push_back(vertex_uv ? *vertex_uv : no_uv());
         return push(triangles_, p, PrimType::triangle);
     }
     /// Per-vertex normals / (u,v) of triangle i, or nullptr.

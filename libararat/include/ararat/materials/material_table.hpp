@@ -253,20 +253,27 @@ public:
         return push(std::move(e));
     }
 
-    /// A material map over (u,v); every texel names an earlier non-map material.
-    std::uint32_t add_matmap(const std::string& name, MaterialMap map, const std::string& where) {
-        if (map.cols <= 0 || map.rows <= 0 || map.texels.size() != std::size_t(map.cols) * std::size_t(map.rows))
-            throw JobError(where, 0, "material map '" + name + "': empty or inconsistent image");
-        for (std::uint32_t t : map.texels)
-            if (t >= entries_.size() || entries_[t].kind == MaterialKind::matmap)
-                throw JobError(where, 0, "material map '" + name + "': a texel names a material map or an unknown "
-                                                                   "material");
+    /// A material map over (u,v), in two steps so that its texels may name materials added
+    /// after it: reserve_matmap adds the entry (resolving to nothing yet), set_matmap fills it.
+    std::uint32_t reserve_matmap(const std::string& name) {
         Entry e;
         e.name = name;
         e.kind = MaterialKind::matmap;
         e.first = std::uint32_t(maps_.size());
-        maps_.push_back(std::move(map));
+        maps_.emplace_back();
         return push(std::move(e));
+    }
+    /// Every texel must name a material of this table that is not itself a map.
+    void set_matmap(std::uint32_t m, MaterialMap map, const std::string& where) {
+        const Entry& e = entries_.at(m);
+        if (e.kind != MaterialKind::matmap) throw JobError(where, 0, "material '" + e.name + "' is not a material map");
+        if (map.cols <= 0 || map.rows <= 0 || map.texels.size() != std::size_t(map.cols) * std::size_t(map.rows))
+            throw JobError(where, 0, "material map '" + e.name + "': empty or inconsistent image");
+        for (std::uint32_t t : map.texels)
+            if (t >= entries_.size() || entries_[t].kind == MaterialKind::matmap)
+                throw JobError(where, 0, "material map '" + e.name + "': a texel names a material map or an unknown "
+                                                                   "material");
+        maps_[e.first] = std::move(map);
     }
 
     // --- the integrator's interface --------------------------------------------------------

@@ -496,7 +496,12 @@ private:
             if (new_index[i] != kNoPrimitive) continue;
             if (i < np) {
                 new_index[i] = std::uint32_t(ps.size());
-                pr.primitives.visit(pr.primitives.ref(i), [&](const auto& prim) { ps.add(prim); });
+                const PrimRef r = pr.primitives.ref(i);
+                if (r.type() == PrimType::triangle)
+                    ps.add(pr.primitives.triangles()[r.index()], pr.primitives.triangle_normals(r.index()),
+                           pr.primitives.triangle_uv(r.index()));
+                else
+                    pr.primitives.visit(r, [&](const auto& prim) { ps.add(prim); });
             } else {
                 inst.push_back(pr.instances[i - np]);
             }

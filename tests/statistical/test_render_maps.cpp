@@ -1,0 +1,214 @@
+// Material maps end to end (docs/scene-format.md, "matmap"): transparent texels are cut-outs for
+// camera rays and shadow rays alike, on facets with `!local` (u,v) and on discs. Known answers:
+// the shadow of a leaf-shaped cut-out (the legacy HIPL mask BPS1_C.hips) has exactly its opaque
+// area, computed here from the image; a canopy of half-transparent discs has the gap fraction of
+// a canopy of half the leaf area (Boolean model, Beer's law).
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "ararat/core/error.hpp"
+#include "ararat/core/math.hpp"
+#include "ararat/core/vec.hpp"
+#include "ararat/image/hipl.hpp"
+#include "ararat/io/job.hpp"
+#include "ararat/io/results.hpp"
+#include "catch.hpp"
+#include "render_util.hpp"
+
+using namespace ararat;
+using ararat::test::DiscCanopy;
+using ararat::test::Scratch;
+
+namespace {
+
+const std::string kMask = std::string(ARARAT_SOURCE_DIR) + "/data/legacy/hipl/BPS1_C.hips";
+
+/// A square facet [x0, x0 + 1] x [y0, y0 + 1] at height z with !local (u,v) = (x - x0, y - y0),
+/// over a ground plane; a periodic 2 x 2 m tile.
+std::string leaf_square(double x0, double y0, double z) {
+    std::ostringstream o;
+    o.precision(17);
+    o << "v 0 0 1\nv 0 0 0\nusemtl soil\nplane -2 -1\nusemtl cutout\n";
+    const double c[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+    for (const auto& q : c) o << "v " << x0 + q[0] << ' ' << y0 + q[1] << ' ' << z << "\n!local -1 " << q[0] << ' ' << q[1] << "\n";
+    o << "f -4 -3 -2\nf -4 -2 -1\n";
+    return o.str();
+}
+
+const char* kSquareJob = R"([scene]
+objects = "scene.obj"
+materials = "m.matlib"
+periodic = true
+tile = [0, 0, 2, 2]
+[spectral]
+bands_nm = [650]
+[sun]
+zenith_deg = 0.0
+[sensor]
+type = "brf"
+view_zenith_deg = [0]
+view_azimuth_deg = [0]
+target = [0, 0, 2, 2]
+[sampling]
+rays_per_view = 200000
+max_order = 1
+)";
+
+/// Opaque (DN 0) texels of the mask, row-major (row = v, column = u).
+std::vector<char> opaque_texels(int& rows, int& cols) {
+    const image::HiplImage m = image::read_hipl(kMask);
+    rows = m.rows;
+    cols = m.cols;
+    std::vector<char> o(m.values.size());
+    for (std::size_t i = 0; i < o.size(); ++i) o[i] = m.values[i] == 0.0;
+    return o;
+}
+
+}  // namespace
+
+TEST_CASE("matmap: a leaf-shaped cut-out shadows exactly its opaque area (sun and view at nadir)", "[render][maps]") {
+    int rows = 0, cols = 0;
+    const std::vector<char> leaf = opaque_texels(rows, cols);
+    REQUIRE(rows == 512);
+    REQUIRE(cols == 512);
+    const double f = double(std::count(leaf.begin(), leaf.end(), 1)) / double(leaf.size());
+    REQUIRE(f > 0.3);
+    REQUIRE(f < 0.5);
+    Scratch s;
+    s.write("leaf.matmap", "material_map: " + kMask + "\nattributes:\n0 leaf\n255 TRANSPARENT\n");
+    s.write("m.matlib", "srm soil 1\nsrm leaf 0\nmatmap cutout leaf.matmap\n");
+    s.write("scene.obj", leaf_square(0.5, 0.5, 0.5));
+    const auto r = s.run(kSquareJob);
+    // black leaf, white soil, sun = view: the lit and seen ground is the tile minus the leaf
+    const double expect = 1.0 - f * 1.0 / 4.0;
+    const double brf = r.views[0].brf.value[0], se = r.views[0].brf.stderr[0];
+    INFO("brf " << brf << " +- " << se << " expected " << expect << " (opaque fraction " << f << ")");
+    CHECK(se > 0);
+    CHECK(se < 1e-3);
+    CHECK(std::abs(brf - expect) < 4 * se);
+    // an opaque square (no map) shadows all of it: the map is what makes the difference
+    s.write("m.matlib", "srm soil 1\nsrm leaf 0\nsrm cutout 0\n");
+    const auto solid = s.run(kSquareJob);
+    CHECK(std::abs(solid.views[0].brf.value[0] - 0.75) < 4 * solid.views[0].brf.stderr[0] + 1e-9);
+}
+
+TEST_CASE("matmap: shadow rays see the same cut-outs (oblique sun: leaf and displaced shadow)", "[render][maps]") {
+    int rows = 0, cols = 0;
+    const std::vector<char> leaf = opaque_texels(rows, cols);
+    // Sun at 30 degrees: the shadow of a facet at height h = 0.5 / tan 30 falls 0.5 m = 256
+    // texels away along the sun's horizontal direction; the nadir view sees the ground outside
+    // leaf ∪ shadow. The direction is taken from the renderer's own convention (the job's
+    // azimuth through direction_from_angles), so only the cut-out logic is under test.
+    const double sza = 30.0;
+    for (double saz : {0.0, 90.0}) {
+        const Vec3d sun = direction_from_angles(radians(sza), radians(saz));
+        const double h = 0.5 / std::tan(radians(sza));
+        const double sx = -h * sun.x / sun.z, sy = -h * sun.y / sun.z;  // shadow offset on the ground
+        const int dj = int(std::lround(sx * cols)), di = int(std::lround(sy * rows));
+        REQUIRE(std::abs(std::abs(dj) + std::abs(di) - 256) == 0);
+        // union of the leaf and its shadow on a texel grid of the tile (1024 x 1024)
+        const int n = 2 * cols;
+        std::vector<char> dark(std::size_t(n) * std::size_t(n), 0);
+        auto mark = [&](int i, int j) {
+            i = ((i % n) + n) % n;
+            j = ((j % n) + n) % n;
+            dark[std::size_t(i) * std::size_t(n) + std::size_t(j)] = 1;
+        };
+        for (int i = 0; i < rows; ++i)
+            for (int j = 0; j < cols; ++j)
+                if (leaf[std::size_t(i) * std::size_t(cols) + std::size_t(j)]) {
+                    mark(i + rows / 2, j + cols / 2);            // the leaf over [0.5, 1.5]^2
+                    mark(i + rows / 2 + di, j + cols / 2 + dj);  // its shadow
+                }
+        const double dark_fraction = double(std::count(dark.begin(), dark.end(), 1)) / double(dark.size());
+        // what shadow rays blind to the cut-outs would give: the leaf plus a whole-square shadow
+        std::vector<char> wrong = dark;
+        for (int i = 0; i < rows; ++i)
+            for (int j = 0; j < cols; ++j) {
+                const int a = i + rows / 2 + di, b = j + cols / 2 + dj;
+                wrong[std::size_t(((a % n) + n) % n) * std::size_t(n) + std::size_t(((b % n) + n) % n)] = 1;
+            }
+        const double wrong_fraction = double(std::count(wrong.begin(), wrong.end(), 1)) / double(wrong.size());
+        Scratch s;
+        s.write("leaf.matmap", "material_map: " + kMask + "\nattributes:\n0 leaf\n255 TRANSPARENT\n");
+        s.write("m.matlib", "srm soil 1\nsrm leaf 0\nmatmap cutout leaf.matmap\n");
+        s.write("scene.obj", leaf_square(0.5, 0.5, h));
+        std::ostringstream sun_set;
+        sun_set << "sun.azimuth_deg=" << saz;
+        const auto r = s.run(kSquareJob, {"sun.zenith_deg=30", sun_set.str()});
+        const double brf = r.views[0].brf.value[0], se = r.views[0].brf.stderr[0];
+        // BRF of a white Lambertian ground = 1 where lit: the lit, seen fraction of the tile
+        const double expect = 1.0 - dark_fraction;
+        INFO("sun azimuth " << saz << " brf " << brf << " +- " << se << " expected " << expect << " (shadow offset "
+                            << dj << ", " << di << " texels; blind shadow rays would give " << 1.0 - wrong_fraction
+                            << ")");
+        CHECK(std::abs(brf - expect) < 4 * se);
+        CHECK(std::abs(wrong_fraction - dark_fraction) > 20 * se);  // the test can tell the two apart
+    }
+}
+
+TEST_CASE("matmap: a canopy of half-transparent discs has the gap fraction of half the leaf area", "[render][maps]") {
+    // Disc (u,v) span the disc's square; a 1 x 2 map makes the half v < 1/2 a leaf and the other
+    // half a cut-out: exactly half of every disc is opaque. Black leaves over a white soil, at the
+    // hot spot (sun = view): BRF = the gap probability along the sun, exp(-G L_opaque / mu) for a
+    // Boolean model of small leaves (G = 1/2, spherical normals). The same canopy with whole discs
+    // and half the discs has the same answer; both are checked against Beer's law and each other.
+    Scratch s;
+    image::HiplImage half;
+    half.rows = 2;
+    half.cols = 1;
+    half.pixel_format = image::kHiplByte;
+    half.values = {0, 255};
+    image::write_hipl((s.dir / "half.hips").string(), half);
+    s.write("half.matmap", "material_map: half.hips\nattributes:\n0 black\n255 TRANSPARENT\n");
+    s.write("m.matlib", "srm soil 1\nsrm black 0\nmatmap leaf half.matmap\n");
+    const char* job = R"([scene]
+objects = "scene.obj"
+materials = "m.matlib"
+[spectral]
+bands_nm = [650]
+[sun]
+zenith_deg = 30.0
+azimuth_deg = 20.0
+[sensor]
+type = "brf"
+view_zenith_deg = [30]
+view_azimuth_deg = [20]
+[sampling]
+rays_per_view = 100000
+max_order = 1
+)";
+    const double mu = std::cos(radians(30.0));
+    struct Case { int n; bool cut; } cases[2] = {{8000, true}, {4000, false}};
+    double brf[2], se[2], sd_real[2];
+    for (int k = 0; k < 2; ++k) {
+        DiscCanopy c;
+        c.n = cases[k].n;
+        c.w = 12;
+        c.r = 0.1;
+        c.seed = 11 + std::uint64_t(k);
+        std::string obj = c.obj();
+        if (!cases[k].cut) obj.replace(obj.find("usemtl leaf"), 11, "usemtl black");
+        s.write("scene.obj", obj);
+        const auto r = s.run(job, c.periodic_sets());
+        brf[k] = r.views[0].brf.value[0];
+        se[k] = r.views[0].brf.stderr[0];
+        const double opaque = (cases[k].cut ? 0.5 : 1.0) * kPi * c.r * c.r;
+        const double lai = c.n * opaque / (c.w * c.w);
+        const double p0 = std::exp(-0.5 * lai / mu);
+        // realization noise of a Boolean model's gap fraction over the tile (test_canopy.cpp)
+        sd_real[k] = p0 * std::sqrt(0.5 * lai / mu * opaque * 0.5 / mu / (c.w * c.w));
+        INFO("case " << k << " brf " << brf[k] << " +- " << se[k] << " Beer " << p0 << " realization sd "
+                     << sd_real[k]);
+        CHECK(std::abs(brf[k] - p0) < 4 * std::sqrt(se[k] * se[k] + sd_real[k] * sd_real[k]));
+    }
+    const double sd = std::sqrt(se[0] * se[0] + se[1] * se[1] + sd_real[0] * sd_real[0] + sd_real[1] * sd_real[1]);
+    INFO("cut-out " << brf[0] << " whole half-density " << brf[1] << " sd " << sd);
+    CHECK(std::abs(brf[0] - brf[1]) < 4 * sd);
+    // Beer's law at the full disc area would be far off: the cut-outs matter
+    const double full = std::exp(-0.5 * (8000 * kPi * 0.01 / 144.0) / mu);
+    CHECK(std::abs(brf[0] - full) > 10 * sd);
+}
