@@ -212,3 +212,94 @@ max_order = 1
     const double full = std::exp(-0.5 * (8000 * kPi * 0.01 / 144.0) / mu);
     CHECK(std::abs(brf[0] - full) > 10 * sd);
 }
+
+namespace {
+
+/// A 1 x 1 m facet at z = 0 with !local (u,v) = (x, y) of material `bumped`, nothing else.
+const char* kFacet = "usemtl bumped\nv 0 0 0\n!local -1 0 0\nv 1 0 0\n!local -1 1 0\nv 1 1 0\n!local -1 1 1\n"
+                     "v 0 1 0\n!local -1 0 1\nf -4 -3 -2\nf -4 -2 -1\n";
+
+const char* kFacetJob = R"([scene]
+objects = "scene.obj"
+materials = "m.matlib"
+[spectral]
+bands_nm = [650]
+[sun]
+zenith_deg = 30.0
+[sensor]
+type = "brf"
+view_zenith_deg = [0, 40]
+view_azimuth_deg = [0]
+target = [0.1, 0.1, 0.9, 0.9]
+[sampling]
+rays_per_view = 4000
+max_order = 1
+)";
+
+}  // namespace
+
+TEST_CASE("bump: a height ramp tilts the shading normal by its slope (Lambertian facet, point sun)", "[render][maps]") {
+    // h(u) = H j at texel centre j of a 64 x 1 image: slope dh/dx = 64 H on a 1 m facet whose u
+    // runs along x, i.e. the displaced surface z = s x with normal (-s, 0, 1)/|.|. Away from the
+    // edge texels (the target keeps to [0.1, 0.9]^2) a Lambertian surface of reflectance rho
+    // then has BRF = rho (ws . n') / cos(theta_s) for every view: exactly, per hit.
+    Scratch s;
+    const double slope = std::tan(radians(20.0));
+    image::HiplImage ramp;
+    ramp.rows = 1;
+    ramp.cols = 64;
+    ramp.pixel_format = image::kHiplFloat;
+    for (int j = 0; j < 64; ++j) ramp.values.push_back(j);
+    image::write_hipl((s.dir / "ramp.hips").string(), ramp);
+    std::ostringstream lib;
+    lib.precision(17);
+    lib << "srm paint 0.5\nbump bumped ramp.hips u material=paint height=" << slope / 64 << "\n";
+    s.write("m.matlib", lib.str());
+    s.write("scene.obj", kFacet);
+    const Vec3d np = normalize(Vec3d{-slope, 0, 1});
+    double spread = 0;
+    for (double saz : {0.0, 90.0, 180.0, 270.0}) {
+        std::ostringstream az;
+        az << "sun.azimuth_deg=" << saz;
+        const auto r = s.run(kFacetJob, {az.str()});
+        const Vec3d ws = direction_from_angles(radians(30.0), radians(saz));
+        const double expect = 0.5 * std::max(0.0, dot(ws, np)) / ws.z;
+        for (const auto& v : r.views) {
+            INFO("sun azimuth " << saz << " view zenith " << v.zenith_deg << " brf " << v.brf.value[0] << " +- "
+                                << v.brf.stderr[0] << " expected " << expect);
+            CHECK(std::abs(v.brf.value[0] - expect) < 2e-5 + 4 * v.brf.stderr[0]);
+        }
+        spread = std::max(spread, std::abs(expect - 0.5));
+    }
+    // the same facet without the bump has BRF = rho: the ramp is what moves it
+    CHECK(spread > 0.05);
+    // mode v: a ramp along u changes nothing
+    lib.str("");
+    lib << "srm paint 0.5\nbump bumped ramp.hips v material=paint height=" << slope / 64 << "\n";
+    s.write("m.matlib", lib.str());
+    const auto flat = s.run(kFacetJob);
+    for (const auto& v : flat.views) CHECK(std::abs(v.brf.value[0] - 0.5) < 2e-5);
+}
+
+TEST_CASE("bump: a rough white surface under an isotropic sky never creates energy", "[render][maps]") {
+    // White Lambertian facet tiled periodically (so light meets the surface only once), random
+    // heights: HDRF <= 1 for every view (a shading normal can lose energy, never create it), and
+    // close to 1 (the loss is bounded by the directions whose shading and geometric sides differ).
+    Scratch s;
+    image::HiplImage rough;
+    rough.rows = rough.cols = 32;
+    rough.pixel_format = image::kHiplFloat;
+    RngStream rng(3, 0, 0, 0);
+    for (int i = 0; i < 32 * 32; ++i) rough.values.push_back(rng.next_double());
+    image::write_hipl((s.dir / "rough.hips").string(), rough);
+    s.write("m.matlib", "srm white 1\nbump bumped rough.hips material=white height=0.01\n");
+    s.write("scene.obj", kFacet);
+    const auto r = s.run(kFacetJob, {"scene.periodic=true", "scene.tile=[0, 0, 1, 1]", "sensor.target=[0, 0, 1, 1]",
+                                     "sun.irradiance=0", "sky.radiance=1", "sampling.rays_per_view=40000",
+                                     "sampling.max_order=0", "sensor.view_zenith_deg=[0, 40, 70]"});
+    for (const auto& v : r.views) {
+        INFO("view zenith " << v.zenith_deg << " hdrf " << v.brf.value[0] << " +- " << v.brf.stderr[0]);
+        CHECK(v.brf.value[0] <= 1.0 + 3 * v.brf.stderr[0]);
+        CHECK(v.brf.value[0] > 0.8);
+    }
+}

@@ -2,6 +2,8 @@
 // matmap, bump, ground; plus a minimal Wavefront MTL reading for plain OBJ files (newmtl / Kd).
 #include <cstdio>
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <string>
 #include <string_view>
 #include <unordered_map>
@@ -488,17 +490,44 @@ private:
         const std::string_view img = need(tk, "bump image (syntax: bump NAME IMAGE [u|v|uv])");
         std::string mode = "uv";
         std::string_view t;
-        if (tk.next(t)) {
-            if (t != "u" && t != "v" && t != "uv")
-                fail("bump mode must be u, v or uv, got " + show(t));
-            mode = std::string(t);
+        std::uint32_t base = kNone;
+        double height = std::numeric_limits<double>::quiet_NaN();
+        bool have_mode = false;
+        while (tk.next(t)) {
+            const std::size_t eq = t.find('=');
+            if (eq == std::string_view::npos) {
+                if (have_mode || base != kNone || !std::isnan(height))
+                    fail("bump: the mode (u, v or uv) comes right after the image (syntax: bump NAME IMAGE [u|v|uv] "
+                         "material=NAME height=H)");
+                if (t != "u" && t != "v" && t != "uv") fail("bump mode must be u, v or uv, got " + show(t));
+                mode = std::string(t);
+                have_mode = true;
+                continue;
+            }
+            const std::string_view key = t.substr(0, eq), value = t.substr(eq + 1);
+            if (key == "material") {
+                if (base != kNone) fail("bump parameter 'material' given twice");
+                base = earlier(value);
+                const MaterialDesc::Kind k = d_.materials[base].kind;
+                if (k == MaterialDesc::Kind::bump || k == MaterialDesc::Kind::transparent)
+                    fail("bump: the material under a bump map must scatter light and not be a bump map itself, got " +
+                         show(value));
+            } else if (key == "height") {
+                if (!std::isnan(height)) fail("bump parameter 'height' given twice");
+                if (!parse_double(value, height) || !std::isfinite(height))
+                    fail("bump height needs a number (metres per image unit), got " + show(value));
+            } else {
+                fail("unknown bump parameter " + show(key) + " (material, height)" +
+                     did_you_mean(key, std::vector<std::string>{"material", "height"}));
+            }
         }
-        no_more(tk, "bump NAME IMAGE [u|v|uv]");
         const std::string image = resolve(img);
         MaterialDesc* m = define(name, MaterialDesc::Kind::bump);
         if (!m) return;
         m->image = image;
         m->bump_mode = mode;
+        if (base != kNone) m->components = {base};
+        m->bump_height = height;
     }
 
     // --- Wavefront MTL (plain OBJ) ---

@@ -85,6 +85,8 @@ struct Disc {
         const double inv_r = 1.0 / double(radius);
         s.uv = {detail::unit_interval(0.5 * (dot(q, fs) * inv_r + 1.0)),
                 detail::unit_interval(0.5 * (dot(q, ft) * inv_r + 1.0))};
+        s.dpdu = fr.s * (Real(2) * radius);
+        s.dpdv = fr.t * (Real(2) * radius);
         s.material = material;
         return s;
     }

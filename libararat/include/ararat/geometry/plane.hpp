@@ -67,6 +67,8 @@ struct Plane {
         const Frame<Real> fr = Frame<Real>::from_normal(normal);
         const double x = dot(q, Vec3d(fr.s)), y = dot(q, Vec3d(fr.t));
         s.uv = {detail::unit_interval(x - std::floor(x)), detail::unit_interval(y - std::floor(y))};
+        s.dpdu = fr.s;  // (u,v) advance 1 per metre along the frame's tangents
+        s.dpdv = fr.t;
         s.material = material;
         return s;
     }

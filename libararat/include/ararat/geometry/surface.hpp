@@ -26,6 +26,8 @@ struct SurfaceRecord {
                         ///< stated normal for discs/planes, right-hand winding for triangles
     Vec3r ns;           ///< unit shading normal (== ng unless per-vertex normals or bump maps)
     Vec2r uv;           ///< local surface coordinates in [0,1]^2, for material maps
+    Vec3r dpdu{0}, dpdv{0};  ///< surface derivatives along u and v (bump maps); zero where a
+                             ///< primitive type does not provide them
     std::uint32_t material = 0;
 };
 

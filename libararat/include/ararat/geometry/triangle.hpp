@@ -182,8 +182,20 @@ struct Triangle {
             const double u = double(vertex_uv[0].x) * w0 + double(vertex_uv[1].x) * w1 + double(vertex_uv[2].x) * w2;
             const double v = double(vertex_uv[0].y) * w0 + double(vertex_uv[1].y) * w1 + double(vertex_uv[2].y) * w2;
             s.uv = {Real(u), Real(v)};
+            // dp/du, dp/dv from e1 = dp/du du1 + dp/dv dv1, e2 = dp/du du2 + dp/dv dv2 (pbrt-v4 §6.5)
+            const double du1 = double(vertex_uv[1].x) - double(vertex_uv[0].x),
+                         dv1 = double(vertex_uv[1].y) - double(vertex_uv[0].y),
+                         du2 = double(vertex_uv[2].x) - double(vertex_uv[0].x),
+                         dv2 = double(vertex_uv[2].y) - double(vertex_uv[0].y);
+            const double det = du1 * dv2 - dv1 * du2;
+            if (det != 0 && std::isfinite(det)) {
+                s.dpdu = Vec3r((e1 * dv2 - e2 * dv1) * (1.0 / det));
+                s.dpdv = Vec3r((e2 * du1 - e1 * du2) * (1.0 / det));
+            }
         } else {
             s.uv = {detail::unit_interval(w1), detail::unit_interval(w2)};
+            s.dpdu = Vec3r(e1);
+            s.dpdv = Vec3r(e2);
         }
         s.material = material;
         return s;

@@ -36,7 +36,7 @@
 
 namespace ararat {
 
-enum class MaterialKind : std::uint8_t { lambertian, rpv, vpd, transparent, mix, matmap };
+enum class MaterialKind : std::uint8_t { lambertian, rpv, vpd, transparent, mix, matmap, bump };
 
 /// The wavelengths one path carries: one per band (the band centre for impulse bands, an RSR
 /// sample otherwise).
@@ -53,6 +53,43 @@ struct MaterialMap {
         const int i = std::clamp(int(v * Real(rows)), 0, rows - 1);
         const int j = std::clamp(int(u * Real(cols)), 0, cols - 1);
         return texels[std::size_t(i) * std::size_t(cols) + std::size_t(j)];
+    }
+};
+
+/// A bump map: heights (metres) on a grid over (u,v), laid out like MaterialMap, that displace
+/// the surface along its normal; only the shading normal changes (docs/physics.md, "Bump
+/// maps"). Derivatives by central differences of the bilinear height field, one texel apart.
+struct BumpMap {
+    int cols = 0, rows = 0;
+    std::vector<float> height;  ///< metres, row-major (row = v)
+    bool along_u = true, along_v = true;
+
+    /// h at (u, v): bilinear between texel centres, clamped at the edges.
+    double at(double u, double v) const {
+        const double x = std::clamp(u * cols - 0.5, 0.0, double(cols - 1)), y = std::clamp(v * rows - 0.5, 0.0, double(rows - 1));
+        const int j = std::min(int(x), std::max(0, cols - 2)), i = std::min(int(y), std::max(0, rows - 2));
+        const double fx = cols > 1 ? x - j : 0.0, fy = rows > 1 ? y - i : 0.0;
+        auto h = [&](int a, int b) {
+            return double(height[std::size_t(std::min(a, rows - 1)) * std::size_t(cols) + std::size_t(std::min(b, cols - 1))]);
+        };
+        return (1 - fy) * ((1 - fx) * h(i, j) + fx * h(i, j + 1)) + fy * ((1 - fx) * h(i + 1, j) + fx * h(i + 1, j + 1));
+    }
+
+    /// The normal of the displaced surface p + h n at uv, oriented like n (n: the unit shading
+    /// normal; dpdu, dpdv: the surface derivatives). n itself where they are not known.
+    Vec3r perturb(const Vec3r& n, const Vec2r& uv, const Vec3r& dpdu, const Vec3r& dpdv) const {
+        const Vec3d pu(dpdu), pv(dpdv), nd(n);
+        const Vec3d c = cross(pu, pv);
+        if (!(length_squared(c) > 0)) return n;
+        const double du = 1.0 / cols, dv = 1.0 / rows, u = uv.x, v = uv.y;
+        const double hu = along_u ? (at(u + du, v) - at(u - du, v)) / (2 * du) : 0.0;
+        const double hv = along_v ? (at(u, v + dv) - at(u, v - dv)) / (2 * dv) : 0.0;
+        // (pu + hu n) x (pv + hv n) = pu x pv + hv (pu x n) + hu (n x pv)
+        Vec3d np = c + cross(pu, nd) * hv + cross(nd, pv) * hu;
+        if (dot(c, nd) < 0) np = -np;
+        const double len = length(np);
+        if (!(len > 0) || !std::isfinite(len)) return n;
+        return Vec3r(np * (1.0 / len));
     }
 };
 
@@ -213,6 +250,24 @@ public:
         return push(std::move(e));
     }
 
+    /// A bump map over the earlier scattering material `base` (not a bump map or transparent).
+    std::uint32_t add_bump(const std::string& name, std::uint32_t base, BumpMap map, const std::string& where) {
+        if (base >= entries_.size() || entries_[base].kind == MaterialKind::bump ||
+            entries_[base].kind == MaterialKind::transparent)
+            throw JobError(where, 0, "bump map '" + name + "': the material under it must scatter light");
+        if (map.cols <= 0 || map.rows <= 0 || map.height.size() != std::size_t(map.cols) * std::size_t(map.rows))
+            throw JobError(where, 0, "bump map '" + name + "': empty or inconsistent image");
+        for (float h : map.height)
+            if (!std::isfinite(h)) throw JobError(where, 0, "bump map '" + name + "': a height is not finite");
+        Entry e;
+        e.name = name;
+        e.kind = MaterialKind::bump;
+        e.first = std::uint32_t(bumps_.size());
+        e.count = base;
+        bumps_.push_back(std::move(map));
+        return push(std::move(e));
+    }
+
     std::uint32_t add_transparent(const std::string& name) {
         Entry e;
         e.name = name;
@@ -231,9 +286,11 @@ public:
             if (!(weights[c] > 0) || !std::isfinite(weights[c]))
                 throw JobError(where, 0, "material '" + name + "': mix weight " + std::to_string(weights[c]) +
                                              " of '" + k.name + "' must be a positive number");
-            if (k.kind == MaterialKind::transparent || k.kind == MaterialKind::matmap)
+            if (k.kind == MaterialKind::transparent || k.kind == MaterialKind::matmap || k.kind == MaterialKind::bump)
                 throw JobError(where, 0, "material '" + name + "': a mix cannot hold the " +
-                                             (k.kind == MaterialKind::matmap ? "material map '" : "transparent '") +
+                                             (k.kind == MaterialKind::matmap ? "material map '"
+                                              : k.kind == MaterialKind::bump ? "bump map '"
+                                                                             : "transparent '") +
                                              k.name + "' (use a matmap to combine cut-outs with materials)");
             if (k.kind == MaterialKind::mix) {
                 for (std::uint32_t i = 0; i < k.count; ++i)
@@ -270,7 +327,8 @@ public:
         if (map.cols <= 0 || map.rows <= 0 || map.texels.size() != std::size_t(map.cols) * std::size_t(map.rows))
             throw JobError(where, 0, "material map '" + e.name + "': empty or inconsistent image");
         for (std::uint32_t t : map.texels)
-            if (t >= entries_.size() || entries_[t].kind == MaterialKind::matmap)
+            if (t >= entries_.size() || entries_[t].kind == MaterialKind::matmap ||
+                (entries_[t].kind == MaterialKind::bump && entries_[entries_[t].count].kind == MaterialKind::matmap))
                 throw JobError(where, 0, "material map '" + e.name + "': a texel names a material map or an unknown "
                                                                    "material");
         maps_[e.first] = std::move(map);
@@ -283,11 +341,34 @@ public:
                            [](const Entry& e) { return e.kind == MaterialKind::transparent; });
     }
     bool any_maps() const { return !maps_.empty(); }
+    bool any_bumps() const { return !bumps_.empty(); }
 
-    /// The material that applies at surface coordinates uv (itself unless m is a map).
+    /// The material that scatters at surface coordinates uv: m itself, or what its material
+    /// map and bump map stand for (a map's texel may be a bump map over a plain material, a
+    /// bump map's material may be a map; construction rules out longer chains and cycles).
     std::uint32_t resolve(std::uint32_t m, const Vec2r& uv) const {
-        const Entry& e = entries_[m];
-        return e.kind == MaterialKind::matmap ? maps_[e.first].at(uv.x, uv.y) : m;
+        for (int k = 0; k < 3; ++k) {
+            const Entry& e = entries_[m];
+            if (e.kind == MaterialKind::matmap) m = maps_[e.first].at(uv.x, uv.y);
+            else if (e.kind == MaterialKind::bump) m = e.count;
+            else break;
+        }
+        return m;
+    }
+    /// The shading normal at a surface point of material m (before resolve): ns, perturbed by
+    /// the bump map that m stands for at uv, if any.
+    Vec3r shading_normal(std::uint32_t m, const Vec3r& ns, const Vec2r& uv, const Vec3r& dpdu, const Vec3r& dpdv) const {
+        for (int k = 0; k < 3; ++k) {
+            const Entry& e = entries_[m];
+            if (e.kind == MaterialKind::matmap) {
+                m = maps_[e.first].at(uv.x, uv.y);
+            } else if (e.kind == MaterialKind::bump) {
+                return bumps_[e.first].perturb(ns, uv, dpdu, dpdv);
+            } else {
+                break;
+            }
+        }
+        return ns;
     }
     /// Whether a resolved material lets rays through.
     bool transparent(std::uint32_t m) const { return entries_[m].kind == MaterialKind::transparent; }
@@ -295,6 +376,7 @@ public:
     /// f(wi, wo) |cos_s(wi)| per band for a resolved material m.
     SpectralBundle eval(std::uint32_t m, const Shading& sh, const Vec3r& wi, const PathWavelengths& wl) const {
         const Entry& e = entries_[m];
+        if (e.kind == MaterialKind::lambertian) return eval_lambertian(e, sh, wi, wl);  // the hot path, inlined
         if (e.kind != MaterialKind::mix) return eval_leaf(e, sh, wi, wl);
         SpectralBundle out(n_bands_, 0.f);
         for (std::uint32_t i = 0; i < e.count; ++i) {
@@ -317,6 +399,7 @@ public:
     bool sample(std::uint32_t m, const Shading& sh, float u0, float u1, float u2, const PathWavelengths& wl,
                 BsdfSample& s) const {
         const Entry& e = entries_[m];
+        if (e.kind == MaterialKind::lambertian) return sample_lambertian(e, sh, u0, u1, u2, wl, s);
         if (e.kind != MaterialKind::mix) return sample_leaf(e, sh, u0, u1, u2, wl, s);
         // one-sample selection of a component by weight, reusing u0 rescaled
         std::uint32_t pick = e.count - 1;
@@ -380,13 +463,32 @@ private:
         return out;
     }
 
-    SpectralBundle eval_leaf(const Entry& e, const Shading& sh, const Vec3r& wi, const PathWavelengths& wl) const {
-        if (e.kind == MaterialKind::lambertian) {
-            const bool t = sh.transmits(wi);
-            const Real c = lobe::consistent_cos(sh, wi, t);
-            if (!(c > Real(0))) return SpectralBundle(n_bands_, 0.f);
-            return channel(e.values + (t ? stored() : 0), wl) * float(c * Real(kInvPi));
-        }
+    SpectralBundle eval_lambertian(const Entry& e, const Shading& sh, const Vec3r& wi, const PathWavelengths& wl) const {
+        const bool t = sh.transmits(wi);
+        const Real c = lobe::consistent_cos(sh, wi, t);
+        if (!(c > Real(0))) return SpectralBundle(n_bands_, 0.f);
+        SpectralBundle out = channel(e.values + (t ? stored() : 0), wl);
+        out *= float(c * Real(kInvPi));
+        return out;
+    }
+
+    bool sample_lambertian(const Entry& e, const Shading& sh, float u0, float u1, float u2, const PathWavelengths& wl,
+                           BsdfSample& s) const {
+        // hemisphere by P_T, then cosine-weighted: f |cos| / pdf = (rho or tau) / P(hemisphere)
+        const bool t = u0 < e.p_transmit;
+        const float ph = t ? e.p_transmit : 1.f - e.p_transmit;
+        Real c;
+        if (!lobe::sample_cosine(sh, t, u1, u2, s.wi, c)) return false;
+        s.weight = channel(e.values + (t ? stored() : 0), wl);
+        s.weight *= 1.f / ph;
+        s.pdf = ph * float(c * Real(kInvPi));
+        return !s.weight.is_black();
+    }
+
+    /// Every model but the bi-Lambertian one (kept out of line: the hot path stays small).
+    [[gnu::noinline]] SpectralBundle eval_leaf(const Entry& e, const Shading& sh, const Vec3r& wi,
+                                               const PathWavelengths& wl) const {
+        if (e.kind == MaterialKind::lambertian) return eval_lambertian(e, sh, wi, wl);
         SpectralBundle out(n_bands_, 0.f);
         if (e.kind != MaterialKind::rpv && e.kind != MaterialKind::vpd) return out;
         // reflection only, in the shading frame
@@ -441,18 +543,9 @@ private:
         return 0.f;
     }
 
-    bool sample_leaf(const Entry& e, const Shading& sh, float u0, float u1, float u2, const PathWavelengths& wl,
-                     BsdfSample& s) const {
-        if (e.kind == MaterialKind::lambertian) {
-            // hemisphere by P_T, then cosine-weighted: f |cos| / pdf = (rho or tau) / P(hemisphere)
-            const bool t = u0 < e.p_transmit;
-            const float ph = t ? e.p_transmit : 1.f - e.p_transmit;
-            Real c;
-            if (!lobe::sample_cosine(sh, t, u1, u2, s.wi, c)) return false;
-            s.weight = channel(e.values + (t ? stored() : 0), wl) * (1.f / ph);
-            s.pdf = ph * float(c * Real(kInvPi));
-            return !s.weight.is_black();
-        }
+    [[gnu::noinline]] bool sample_leaf(const Entry& e, const Shading& sh, float u0, float u1, float u2,
+                                       const PathWavelengths& wl, BsdfSample& s) const {
+        if (e.kind == MaterialKind::lambertian) return sample_lambertian(e, sh, u0, u1, u2, wl, s);
         if (e.kind != MaterialKind::rpv && e.kind != MaterialKind::vpd) return false;
         if (e.lobe_p > 0 && u0 < e.lobe_p) {
             const Vec3d lo(sh.frame.to_local(sh.wo));
@@ -480,6 +573,7 @@ private:
     std::vector<std::pair<std::uint32_t, float>> mix_;   ///< (component, normalised weight)
     std::vector<MaterialMap> maps_;
     std::vector<brdf::VpdParams> vpd_;  ///< per vpd material (omega in its channel)
+    std::vector<BumpMap> bumps_;
 };
 
 }  // namespace ararat

@@ -192,7 +192,7 @@ inline std::string vpd_check(const VpdParams& p) {
                 return "vpd leaf reflectance " + std::to_string(ph.leaf_rho) +
                        " and transmittance " + std::to_string(ph.leaf_tau) +
                        " must be in [0, 1] with sum <= 1";
-            if (std::abs(p.omega - (ph.leaf_rho + ph.leaf_tau)) > 1e-12)
+            if (std::abs(p.omega - (ph.leaf_rho + ph.leaf_tau)) > 1e-6)  // omega is tabulated in float
                 return "vpd omega = " + std::to_string(p.omega) +
                        " must equal leaf reflectance + transmittance = " +
                        std::to_string(ph.leaf_rho + ph.leaf_tau) + " for bi-Lambertian leaves";

@@ -355,6 +355,15 @@ SceneGeometry build_scene_geometry(const SceneDescription& d, const BuildSceneOp
                 check("disc", i, Disc::invalid(c, n, r));
                 ps.add(Disc::make(c, n, r, x.tag.material));
             }
+            // bump maps need the surface derivatives, which facets, discs and planes provide
+            auto no_bump = [&](const char* what, std::uint32_t k, const PrimTag& tag) {
+                if (tag.material < d.materials.size() && d.materials[tag.material].kind == MaterialDesc::Kind::bump)
+                    check(what, k, "has a bump-mapped material: bump maps apply to facets, discs and planes only");
+            };
+            for (auto i : gp.spheres) no_bump("sphere", i, d.spheres[i].tag);
+            for (auto i : gp.cylinders) no_bump("cylinder", i, d.cylinders[i].tag);
+            for (auto i : gp.ellipsoids) no_bump("ellipsoid", i, d.ellipsoids[i].tag);
+            for (auto i : gp.spheroids) no_bump("spheroid", i, d.spheroids[i].tag);
             for (auto i : gp.spheres) {
                 const auto& x = d.spheres[i];
                 const Vec3r c(t.apply_point(vertex(x.centre, gd.loc)));

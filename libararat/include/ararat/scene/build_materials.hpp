@@ -8,6 +8,7 @@
 /// Images (material maps) are read through a caller-supplied loader, so this layer needs no
 /// image library.
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <functional>
@@ -160,6 +161,28 @@ inline MaterialMap material_map(const SceneDescription& d, std::uint32_t i, cons
     return map;
 }
 
+/// The heights of bump map i: its image's values times its height scale.
+inline BumpMap bump_map(const SceneDescription& d, std::uint32_t i, const MaterialBuildOptions& opt) {
+    const MaterialDesc& m = d.materials[i];
+    const std::string where = d.location(m.loc);
+    if (m.components.empty() || !std::isfinite(m.bump_height))
+        throw JobError(where, 0, "bump map '" + m.name + "': give material=NAME (the material under the map) and "
+                                 "height=H (metres per image unit) to render it");
+    if (!opt.load_dn_image)
+        throw JobError(where, 0, "bump map '" + m.name + "': this build cannot read images (no image loader)");
+    const DnImage im = opt.load_dn_image(m.image);
+    if (im.cols <= 0 || im.rows <= 0 || im.dn.size() != std::size_t(im.cols) * std::size_t(im.rows))
+        throw JobError(m.image, 0, "bump map '" + m.name + "': the image is empty");
+    BumpMap b;
+    b.cols = im.cols;
+    b.rows = im.rows;
+    b.height.resize(im.dn.size());
+    for (std::size_t p = 0; p < im.dn.size(); ++p) b.height[p] = float(im.dn[p] * m.bump_height);
+    b.along_u = m.bump_mode != "v";
+    b.along_v = m.bump_mode != "u";
+    return b;
+}
+
 /// The materials of scene d for the run's bands, in d's index order. used_by_primitives: the
 /// materials primitives name (io::materials_used_by_primitives); warnings collects spectra that
 /// do not cover a band. Throws JobError (or the loader's IoError) naming the file and line.
@@ -240,8 +263,7 @@ inline MaterialTable build_materials(const SceneDescription& d, const std::vecto
                 table.reserve_matmap(m.name);  // filled below, once every texel's material exists
                 maps.push_back(i);
                 break;
-            case MaterialDesc::Kind::bump:
-                throw JobError(where, 0, "material '" + m.name + "': bump maps are parsed but not yet rendered");
+            case MaterialDesc::Kind::bump: table.add_bump(m.name, m.components.at(0), bump_map(d, i, opt), where); break;
         }
     }
     for (std::uint32_t i : maps) table.set_matmap(i, material_map(d, i, opt), d.location(d.materials[i].loc));

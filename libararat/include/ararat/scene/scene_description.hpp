@@ -95,6 +95,8 @@ struct MaterialDesc {
     std::string image;
     std::vector<std::pair<int, std::string>> dn_materials;
     std::string bump_mode;  ///< "u", "v" or "uv"
+    double bump_height = std::numeric_limits<double>::quiet_NaN();  ///< bump: metres per image unit
+                            ///< (NaN: not given); components[0] is the material under the map
     bool defined = true;    ///< false for a name used by `usemtl` but not in any library
     bool ground = false;    ///< `ground NAME`: surfaces of this material are ground (tallies)
     SourceLoc loc;

@@ -106,6 +106,8 @@ inline SurfaceRecord to_world(const accel::Instance& inst, const SurfaceRecord& 
     const Vec3r ns = inst.world_to_local.vector_transposed(s.ns);
     w.ng = ng / length(ng);
     w.ns = ns / length(ns);
+    w.dpdu = m.vector(s.dpdu);
+    w.dpdv = m.vector(s.dpdv);
     return w;
 }
 
