@@ -788,7 +788,8 @@ TEST_CASE(
     MaterialMap map;
     map.cols = map.rows = 1;
     map.texels = {soil};
-    const std::uint32_t mapped = t.add_matmap("map", map, "test");
+    const std::uint32_t mapped = t.reserve_matmap("map");
+    t.set_matmap(mapped, map, "test");
     m = message([&] { t.add_mix("blend2", {soil, mapped}, {0.5, 0.5}, "test"); });
     CHECK(m.find("material map 'map'") != std::string::npos);
     m = message([&] { t.add_mix("blend3", {soil, soil}, {0.5, 0.0}, "test"); });
