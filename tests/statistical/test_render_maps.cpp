@@ -57,6 +57,17 @@ rays_per_view = 200000
 max_order = 1
 )";
 
+/// A rows x cols image of one value per texel (row-major), written as HIPL: `format` bytes or floats.
+void write_map(const Scratch& s, const std::string& name, int rows, int cols, std::vector<double> values,
+               int format = image::kHiplByte) {
+    image::HiplImage im;
+    im.rows = rows;
+    im.cols = cols;
+    im.pixel_format = format;
+    im.values = std::move(values);
+    image::write_hipl((s.dir / name).string(), im);
+}
+
 /// Opaque (DN 0) texels of the mask, row-major (row = v, column = u).
 std::vector<char> opaque_texels(int& rows, int& cols) {
     const image::HiplImage m = image::read_hipl(kMask);
@@ -157,12 +168,7 @@ TEST_CASE("matmap: a canopy of half-transparent discs has the gap fraction of ha
     // Boolean model of small leaves (G = 1/2, spherical normals). The same canopy with whole discs
     // and half the discs has the same answer; both are checked against Beer's law and each other.
     Scratch s;
-    image::HiplImage half;
-    half.rows = 2;
-    half.cols = 1;
-    half.pixel_format = image::kHiplByte;
-    half.values = {0, 255};
-    image::write_hipl((s.dir / "half.hips").string(), half);
+    write_map(s, "half.hips", 2, 1, {0, 255});
     s.write("half.matmap", "material_map: half.hips\nattributes:\n0 black\n255 TRANSPARENT\n");
     s.write("m.matlib", "srm soil 1\nsrm black 0\nmatmap leaf half.matmap\n");
     const char* job = R"([scene]
@@ -245,12 +251,9 @@ TEST_CASE("bump: a height ramp tilts the shading normal by its slope (Lambertian
     // then has BRF = rho (ws . n') / cos(theta_s) for every view: exactly, per hit.
     Scratch s;
     const double slope = std::tan(radians(20.0));
-    image::HiplImage ramp;
-    ramp.rows = 1;
-    ramp.cols = 64;
-    ramp.pixel_format = image::kHiplFloat;
-    for (int j = 0; j < 64; ++j) ramp.values.push_back(j);
-    image::write_hipl((s.dir / "ramp.hips").string(), ramp);
+    std::vector<double> ramp;
+    for (int j = 0; j < 64; ++j) ramp.push_back(j);
+    write_map(s, "ramp.hips", 1, 64, ramp, image::kHiplFloat);
     std::ostringstream lib;
     lib.precision(17);
     lib << "srm paint 0.5\nbump bumped ramp.hips u material=paint height=" << slope / 64 << "\n";
@@ -286,12 +289,10 @@ TEST_CASE("bump: a rough white surface under an isotropic sky never creates ener
     // heights: HDRF <= 1 for every view (a shading normal can lose energy, never create it), and
     // close to 1 (the loss is bounded by the directions whose shading and geometric sides differ).
     Scratch s;
-    image::HiplImage rough;
-    rough.rows = rough.cols = 32;
-    rough.pixel_format = image::kHiplFloat;
+    std::vector<double> rough;
     RngStream rng(3, 0, 0, 0);
-    for (int i = 0; i < 32 * 32; ++i) rough.values.push_back(rng.next_double());
-    image::write_hipl((s.dir / "rough.hips").string(), rough);
+    for (int i = 0; i < 32 * 32; ++i) rough.push_back(rng.next_double());
+    write_map(s, "rough.hips", 32, 32, rough, image::kHiplFloat);
     s.write("m.matlib", "srm white 1\nbump bumped rough.hips material=white height=0.01\n");
     s.write("scene.obj", kFacet);
     const auto r = s.run(kFacetJob, {"scene.periodic=true", "scene.tile=[0, 0, 1, 1]", "sensor.target=[0, 0, 1, 1]",
@@ -302,4 +303,93 @@ TEST_CASE("bump: a rough white surface under an isotropic sky never creates ener
         CHECK(v.brf.value[0] <= 1.0 + 3 * v.brf.stderr[0]);
         CHECK(v.brf.value[0] > 0.8);
     }
+}
+
+TEST_CASE("matmap: the (u,v) of every primitive type reach the map (half cut-outs seen from above)", "[render][maps]") {
+    // A 2 x 1 map: u < 1/2 black, u >= 1/2 transparent (v split for the horizontal cylinder, whose
+    // u runs round its axis). Black objects over a white ground, sun and view at nadir: BRF over
+    // the unit square = 1 - (opaque area projected on the ground), known for each shape.
+    Scratch s;
+    write_map(s, "u.hips", 1, 2, {0, 255});
+    write_map(s, "v.hips", 2, 1, {0, 255});
+    s.write("u.matmap", "material_map: u.hips\nattributes:\n0 black\n255 TRANSPARENT\n");
+    s.write("v.matmap", "material_map: v.hips\nattributes:\n0 black\n255 TRANSPARENT\n");
+    s.write("m.matlib", "srm soil 1\nsrm black 0\nmatmap half_u u.matmap\nmatmap half_v v.matmap\n");
+    const std::string ground = "v 0 0 1\nv 0 0 0\nusemtl soil\nplane -2 -1\n";
+    struct Shape { const char* name; std::string obj; double opaque; };
+    const Shape shapes[] = {
+        {"facet (!local)", "usemtl half_u\nv 0 0 0.5\n!local -1 0 0\nv 1 0 0.5\n!local -1 1 0\nv 1 1 0.5\n!local -1 1 1\n"
+                           "v 0 1 0.5\n!local -1 0 1\nf -4 -3 -2\nf -4 -2 -1\n", 0.5},
+        {"disc", "usemtl half_u\nv 0.5 0.5 0.5\nv 0 0 1\ndisc -2 -1 0.4\n", kPi * 0.16 / 2},
+        {"sphere", "usemtl half_u\nv 0.5 0.5 0.5\nsph -1 0.4\n", kPi * 0.16 / 2},
+        {"ellipsoid", "usemtl half_u\nv 0.5 0.5 0.3\nell -1 0.4 0.3 0.2\n", kPi * 0.4 * 0.3 / 2},
+        {"spheroid", "usemtl half_u\nv 0.5 0.5 0.2\nv 0.5 0.5 0.8\nspheroid -2 -1 0.3\n", kPi * 0.09 / 2},
+        {"cylinder", "usemtl half_v\nv 0.1 0.5 0.5\nv 0.9 0.5 0.5\ncyl -2 -1 0.2\n", 0.4 * 0.8 / 2},
+        {"plane", "usemtl half_u\nv 0 0 1\nv 0 0 1\nplane -2 -1\n", 0.5},
+    };
+    const char* job = R"([scene]
+objects = "scene.obj"
+materials = "m.matlib"
+[spectral]
+bands_nm = [650]
+[sun]
+zenith_deg = 0.0
+[sensor]
+type = "brf"
+view_zenith_deg = [0]
+view_azimuth_deg = [0]
+target = [0, 0, 1, 1]
+reference_z = 0
+[sampling]
+rays_per_view = 100000
+max_order = 1
+)";
+    for (const Shape& sh : shapes) {
+        s.write("scene.obj", ground + sh.obj);
+        const auto r = s.run(job);
+        const double brf = r.views[0].brf.value[0], se = r.views[0].brf.stderr[0];
+        INFO(sh.name << ": brf " << brf << " +- " << se << " expected " << 1 - sh.opaque);
+        CHECK(se > 0);
+        CHECK(std::abs(brf - (1 - sh.opaque)) < 4 * se);
+    }
+}
+
+TEST_CASE("HIPL: a two-frame HIPL sky map lights the scene, one frame per band", "[render][hipl]") {
+    // A uniform sky of radiance L_b per frame b over a white ground: the total irradiance is
+    // E cos(theta_s) + pi L_b and the (sky-only) HDRF of the white ground is 1 per band.
+    Scratch s;
+    image::HiplImage sky;
+    sky.frames = 2;
+    sky.rows = 9;
+    sky.cols = 36;
+    sky.pixel_format = image::kHiplFloat;
+    for (int f = 0; f < 2; ++f)
+        for (int p = 0; p < 9 * 36; ++p) sky.values.push_back(f == 0 ? 0.1 : 0.2);
+    image::write_hipl((s.dir / "sky.hips").string(), sky, image::ByteOrder::little);
+    s.write("m.matlib", "srm soil 1\n");
+    s.write("scene.obj", "v 0 0 1\nv 0 0 0\nusemtl soil\nplane -2 -1\n");
+    const char* job = R"([scene]
+objects = "scene.obj"
+materials = "m.matlib"
+[spectral]
+bands_nm = [650, 860]
+[sun]
+zenith_deg = 30.0
+irradiance = 0
+[sky]
+radiance = "sky.hips"
+[sensor]
+type = "brf"
+view_zenith_deg = [0, 50]
+view_azimuth_deg = [0]
+target = [-1, -1, 1, 1]
+[sampling]
+rays_per_view = 4000
+)";
+    const auto r = s.run(job);
+    REQUIRE(r.e_total.size() == 2);
+    CHECK(r.e_total[0] == Approx(kPi * 0.1).epsilon(1e-4));
+    CHECK(r.e_total[1] == Approx(kPi * 0.2).epsilon(1e-4));
+    for (const auto& v : r.views)
+        for (std::size_t b = 0; b < 2; ++b) CHECK(std::abs(v.brf.value[b] - 1.0) < 1e-4 + 4 * v.brf.stderr[b]);
 }

@@ -320,16 +320,9 @@ TEST_CASE(
     for (const char* material : {"rpv_kv", "vpd_hg"}) check_half(s, material);
 }
 
-// LIBRARY FAILURE (reported, not fixed here): every check of this test case fails; the mix
-// renders BRF 0 at every view. run_job builds the MaterialTable with
-// materials_used_by_primitives(), which marks only the materials that primitives name
-// directly, and make_materials() replaces every other material by a black placeholder
-// (add_lambertian with empty spectra) -- including the components of a mix that is not all
-// srm, so add_mix() mixes two black placeholders. (An all-srm mix is unaffected: its spectra
-// are taken from the scene description, not from the table.) The same scene with rpv_kv and
-// soil also used directly by a facet elsewhere renders the model's value exactly. The fix
-// belongs in run_job.cpp: mark the materials reached through used mixes (and matmaps) as used,
-// as check_surface_materials() in wavefront_reader.cpp already does for its checks.
+// A mix that is not all srm is a mixture model over the table's own entries: its components
+// must be built although no surface names them (build_materials' reachability; before that,
+// they were black placeholders and this case rendered 0).
 TEST_CASE(
     "models rendered: a mix of rpv and srm renders the weighted model (flat, all orders, tile, "
     "half)",

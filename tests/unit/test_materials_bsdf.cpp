@@ -802,13 +802,8 @@ TEST_CASE(
     CHECK(m.find("P_T") != std::string::npos);
 }
 
-// LIBRARY FAILURE (reported, not fixed here): MaterialTable stores omega(lambda) as float, and
-// add_vpd hands that float back to vpd_check, which demands omega == leaf_rho + leaf_tau to
-// 1e-12. float(0.85) = 0.85000002384, so bi-Lambertian leaves 0.45 / 0.4 (the leaves used
-// throughout the canopy tests; `vpd NAME omega=0.85 leaf_rho=0.45 leaf_tau=0.4 ...` in a matlib)
-// are refused with "must equal leaf reflectance + transmittance". Only sums exact in float
-// (0.75 = 0.5 + 0.25) load. This test pins the intended behaviour: it fails until the check
-// allows float rounding (or add_vpd compares before rounding).
+// MaterialTable stores omega(lambda) as float: bi-Lambertian leaves 0.45 / 0.4 (omega 0.85, not
+// exact in float) must still load (vpd_check compares omega with rho + tau to 1e-6).
 TEST_CASE("table: vpd bi-Lambertian leaves 0.45 / 0.4 (omega 0.85, not exact in float) load",
           "[materials][table][errors]") {
     MaterialTable t(kBands);

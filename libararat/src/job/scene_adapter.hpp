@@ -18,7 +18,7 @@ public:
 
     bool intersect(Ray& ray, Hit& hit) const { return g_.intersect(ray, hit); }
     bool occluded(const Ray& ray) const { return g_.occluded(ray); }
-    SurfaceRecord surface(const Ray& ray, const Hit& hit) const { return g_.surface(ray, hit); }
+    [[gnu::always_inline]] SurfaceRecord surface(const Ray& ray, const Hit& hit) const { return g_.surface(ray, hit); }
     /// Infinite planes are the ground (DEMs join them later): light scattered once by them and
     /// by nothing else is "single uncollided".
     bool is_ground(const Hit& hit) const { return g_.is_ground(hit); }

@@ -59,7 +59,7 @@ inline double rebuild_t(Real t, Real residual) { return double(t) + double(resid
 
 /// Round a double point to Real and return a conservative per-axis bound on |p_real - p_true|,
 /// where p_d is within gamma<double>(n_double) * scale_abs[i] of p_true on each axis.
-inline void round_point(const Vec3d& p_d, const Vec3d& scale_abs, int n_double, Vec3r& p,
+[[gnu::always_inline]] inline void round_point(const Vec3d& p_d, const Vec3d& scale_abs, int n_double, Vec3r& p,
                         Vec3r& p_error) {
     p = Vec3r(p_d);
     for (int i = 0; i < 3; ++i) {

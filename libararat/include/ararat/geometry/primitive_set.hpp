@@ -118,7 +118,7 @@ public:
         return visit(p, [&](const auto& prim) { return prim.occluded(r); });
     }
     /// Phase two for the hit returned by intersect(p, r, hit) with the same ray.
-    SurfaceRecord surface(PrimRef p, const Ray& r, const PrimHit& hit) const {
+    [[gnu::always_inline]] SurfaceRecord surface(PrimRef p, const Ray& r, const PrimHit& hit) const {
         if (p.type() == PrimType::triangle) {
             const std::uint32_t i = p.index();
             const auto* n = triangle_normals(i);

@@ -69,7 +69,7 @@ public:
         return false;
     }
 
-    SurfaceRecord surface(const Ray& ray, const Hit& hit) const { return g_.surface(ray, hit); }
+    [[gnu::always_inline]] SurfaceRecord surface(const Ray& ray, const Hit& hit) const { return g_.surface(ray, hit); }
     bool is_ground(const Hit& hit) const { return g_.is_ground(hit); }
     const Tile& tile() const { return tile_; }
 

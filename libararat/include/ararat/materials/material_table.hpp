@@ -374,16 +374,11 @@ public:
     bool transparent(std::uint32_t m) const { return entries_[m].kind == MaterialKind::transparent; }
 
     /// f(wi, wo) |cos_s(wi)| per band for a resolved material m.
-    SpectralBundle eval(std::uint32_t m, const Shading& sh, const Vec3r& wi, const PathWavelengths& wl) const {
+    [[gnu::always_inline]] SpectralBundle eval(std::uint32_t m, const Shading& sh, const Vec3r& wi,
+                                               const PathWavelengths& wl) const {
         const Entry& e = entries_[m];
         if (e.kind == MaterialKind::lambertian) return eval_lambertian(e, sh, wi, wl);  // the hot path, inlined
-        if (e.kind != MaterialKind::mix) return eval_leaf(e, sh, wi, wl);
-        SpectralBundle out(n_bands_, 0.f);
-        for (std::uint32_t i = 0; i < e.count; ++i) {
-            const auto& [c, w] = mix_[e.first + i];
-            out += eval_leaf(entries_[c], sh, wi, wl) * w;
-        }
-        return out;
+        return eval_other(e, sh, wi, wl);
     }
 
     /// Solid-angle density with which sample() draws wi.
@@ -396,26 +391,11 @@ public:
     }
 
     /// Draws wi from three uniform numbers; false when the sample carries nothing.
-    bool sample(std::uint32_t m, const Shading& sh, float u0, float u1, float u2, const PathWavelengths& wl,
-                BsdfSample& s) const {
+    [[gnu::always_inline]] bool sample(std::uint32_t m, const Shading& sh, float u0, float u1, float u2,
+                                       const PathWavelengths& wl, BsdfSample& s) const {
         const Entry& e = entries_[m];
         if (e.kind == MaterialKind::lambertian) return sample_lambertian(e, sh, u0, u1, u2, wl, s);
-        if (e.kind != MaterialKind::mix) return sample_leaf(e, sh, u0, u1, u2, wl, s);
-        // one-sample selection of a component by weight, reusing u0 rescaled
-        std::uint32_t pick = e.count - 1;
-        float lo = 0.f;
-        for (std::uint32_t i = 0; i + 1 < e.count; ++i) {
-            const float w = mix_[e.first + i].second;
-            if (u0 < lo + w) { pick = i; break; }
-            lo += w;
-        }
-        const float wp = mix_[e.first + pick].second;
-        const float v0 = std::clamp((u0 - lo) / wp, 0.f, 0x1.fffffep-1f);
-        if (!sample_leaf(entries_[mix_[e.first + pick].first], sh, v0, u1, u2, wl, s)) return false;
-        s.pdf = pdf(m, sh, s.wi);
-        if (!(s.pdf > 0.f)) return false;
-        s.weight = eval(m, sh, s.wi, wl) * (1.f / s.pdf);
-        return !s.weight.is_black();
+        return sample_other(m, sh, u0, u1, u2, wl, s);
     }
 
     /// Per-band reflectance rho (transmit = false) or transmittance tau of a bi-Lambertian
@@ -463,7 +443,40 @@ private:
         return out;
     }
 
-    SpectralBundle eval_lambertian(const Entry& e, const Shading& sh, const Vec3r& wi, const PathWavelengths& wl) const {
+    /// Mixtures and every model but the bi-Lambertian one, out of line (the hot path stays small).
+    [[gnu::noinline]] SpectralBundle eval_other(const Entry& e, const Shading& sh, const Vec3r& wi,
+                                                const PathWavelengths& wl) const {
+        if (e.kind != MaterialKind::mix) return eval_leaf(e, sh, wi, wl);
+        SpectralBundle out(n_bands_, 0.f);
+        for (std::uint32_t i = 0; i < e.count; ++i) {
+            const auto& [c, w] = mix_[e.first + i];
+            out += eval_leaf(entries_[c], sh, wi, wl) * w;
+        }
+        return out;
+    }
+
+    [[gnu::noinline]] bool sample_other(std::uint32_t m, const Shading& sh, float u0, float u1, float u2,
+                                        const PathWavelengths& wl, BsdfSample& s) const {
+        const Entry& e = entries_[m];
+        if (e.kind != MaterialKind::mix) return sample_leaf(e, sh, u0, u1, u2, wl, s);
+        // one-sample selection of a component by weight, reusing u0 rescaled
+        std::uint32_t pick = e.count - 1;
+        float lo = 0.f;
+        for (std::uint32_t i = 0; i + 1 < e.count; ++i) {
+            const float w = mix_[e.first + i].second;
+            if (u0 < lo + w) { pick = i; break; }
+            lo += w;
+        }
+        const float wp = mix_[e.first + pick].second;
+        const float v0 = std::clamp((u0 - lo) / wp, 0.f, 0x1.fffffep-1f);
+        if (!sample_leaf(entries_[mix_[e.first + pick].first], sh, v0, u1, u2, wl, s)) return false;
+        s.pdf = pdf(m, sh, s.wi);
+        if (!(s.pdf > 0.f)) return false;
+        s.weight = eval(m, sh, s.wi, wl) * (1.f / s.pdf);
+        return !s.weight.is_black();
+    }
+
+    [[gnu::always_inline]] SpectralBundle eval_lambertian(const Entry& e, const Shading& sh, const Vec3r& wi, const PathWavelengths& wl) const {
         const bool t = sh.transmits(wi);
         const Real c = lobe::consistent_cos(sh, wi, t);
         if (!(c > Real(0))) return SpectralBundle(n_bands_, 0.f);
@@ -472,7 +485,7 @@ private:
         return out;
     }
 
-    bool sample_lambertian(const Entry& e, const Shading& sh, float u0, float u1, float u2, const PathWavelengths& wl,
+    [[gnu::always_inline]] bool sample_lambertian(const Entry& e, const Shading& sh, float u0, float u1, float u2, const PathWavelengths& wl,
                            BsdfSample& s) const {
         // hemisphere by P_T, then cosine-weighted: f |cos| / pdf = (rho or tau) / P(hemisphere)
         const bool t = u0 < e.p_transmit;

@@ -163,7 +163,7 @@ public:
 
     /// Phase two in traced (re-centred world) coordinates, for a hit that intersect(ray, hit)
     /// returned with the same ray origin and direction.
-    SurfaceRecord surface(const Ray& ray, const TraceHit& hit) const {
+    [[gnu::always_inline]] SurfaceRecord surface(const Ray& ray, const TraceHit& hit) const {
         if (hit.is_plane()) return planes_[hit.prim].surface(ray, hit.prim_hit);
         // Move the ray down the chain exactly as intersect did (same operations, same floats).
         const accel::Instance* chain[kMaxInstanceDepth];
