@@ -535,14 +535,18 @@ private:
         e.lobe_p = std::abs(mean) >= 0.05 ? 0.5f : 0.f;
     }
 
-    /// Density of the rpv/vpd sampling: (1 - p) cos/pi + p HG(-wo . wi; g), on the reflection
-    /// side above the shading hemisphere only.
+    /// Density of the rpv/vpd sampling: (1 - p) cos/pi + p [HG(wi) + HG(mirror(wi))], on the
+    /// reflection side above the shading hemisphere only: the HG lobe about -wo is folded onto
+    /// the upper hemisphere by mirroring its lower half in the surface (no sample is wasted, and
+    /// the folded density is exact).
     float pdf_reflection_lobe(const Entry& e, const Shading& sh, const Vec3r& wi) const {
         if (sh.transmits(wi)) return 0.f;
         const Vec3d li(sh.frame.to_local(wi)), lo(sh.frame.to_local(sh.wo));
         if (!(li.z > 0)) return 0.f;
         double p = (1.0 - double(e.lobe_p)) * li.z * kInvPi;
-        if (e.lobe_p > 0) p += double(e.lobe_p) * brdf::hg_pdf(-lo, double(e.lobe_g), li);
+        if (e.lobe_p > 0)
+            p += double(e.lobe_p) * (brdf::hg_pdf(-lo, double(e.lobe_g), li) +
+                                     brdf::hg_pdf(-lo, double(e.lobe_g), Vec3d{li.x, li.y, -li.z}));
         return float(p);
     }
 
@@ -562,7 +566,8 @@ private:
         if (e.kind != MaterialKind::rpv && e.kind != MaterialKind::vpd) return false;
         if (e.lobe_p > 0 && u0 < e.lobe_p) {
             const Vec3d lo(sh.frame.to_local(sh.wo));
-            const Vec3d d = brdf::hg_sample(-lo, double(e.lobe_g), double(u1), double(u2));
+            Vec3d d = brdf::hg_sample(-lo, double(e.lobe_g), double(u1), double(u2));
+            d.z = std::abs(d.z);  // fold the lower half of the lobe onto the upper hemisphere
             if (!(d.z > 0)) return false;
             s.wi = normalize(sh.frame.to_world(Vec3r(d)));
         } else {
