@@ -94,3 +94,42 @@ def test_principal_plane_sweep_and_plot(tmp_path):
     assert sweep["brf"][2, 1] > sweep["brf"][0, 1] * 0.9
     out = ararat.plot_sweep(sweep, str(tmp_path / "pp.png"))
     assert os.path.getsize(out) > 1000
+
+
+def _rpv_brf(rho0, k, theta, rhoc, wi, wo):
+    """Rahman-Pinty-Verstraete BRF written out independently (docs/reflectance-models.md):
+    wi towards the sun, wo towards the viewer, both unit vectors with z up."""
+    mi, mo = wi[2], wo[2]
+    cos_g = float(np.dot(wi, wo))
+    f = (1 - theta**2) / (1 + 2 * theta * cos_g + theta**2) ** 1.5
+    big_g = np.linalg.norm(wi[:2] / mi - wo[:2] / mo)
+    return rho0 * (mi * mo * (mi + mo)) ** (k - 1) * f * (1 + (1 - rhoc) / (1 + big_g))
+
+
+def _direction(zenith_deg, azimuth_deg):
+    # docs/physics.md: azimuth clockwise from north (+y) towards east (+x)
+    z, a = math.radians(zenith_deg), math.radians(azimuth_deg)
+    return np.array([math.sin(z) * math.sin(a), math.sin(z) * math.cos(a), math.cos(z)])
+
+
+def test_rpv_plane_through_python_equals_the_formula(tmp_path):
+    # The Python render builds materials with the library's build_materials, as the CLI does:
+    # a flat RPV plane under a point sun gives the model's value at every view, exactly.
+    (tmp_path / "m.matlib").write_text("rpv soil rho0=0.1 k=0.6 theta=-0.2 rhoc=0.1\n")
+    (tmp_path / "s.obj").write_text("v 0 0 1\nv 0 0 0\nusemtl soil\nplane -2 -1\n")
+    job = ararat.Job()
+    job.scene.objects = str(tmp_path / "s.obj")
+    job.scene.materials = [str(tmp_path / "m.matlib")]
+    job.spectral.bands_nm = [650.0]
+    job.sun.zenith_deg = 20.0
+    job.sun.azimuth_deg = 30.0
+    job.sensor.view_zenith_deg = [0.0, 15.0, 45.0]
+    job.sensor.view_azimuth_deg = [30.0, 120.0, 210.0]
+    job.sensor.target = (-1.0, -1.0, 1.0, 1.0)
+    job.sampling.rays_per_view = 200
+    job.sampling.max_order = 1
+    res = ararat.render(job, threads=1)
+    wi = _direction(20.0, 30.0)
+    for v, (vz, va) in enumerate(zip(res["view_zenith_deg"], res["view_azimuth_deg"])):
+        want = _rpv_brf(0.1, 0.6, -0.2, 0.1, wi, _direction(vz, va))
+        assert res["brf"][v, 0] == pytest.approx(want, rel=1e-5), (vz, va)
