@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "ararat/io/dem_source.hpp"
 #include "ararat/io/scene_reader.hpp"
 #include "ararat/io/scene_stats.hpp"
 #include "ararat/scene/build_geometry.hpp"
@@ -39,12 +40,38 @@ nlohmann::json counts_json(const io::PrimitiveCounts& c) {
             {"total", c.total()}};
 }
 
+/// The CRS's name from its WKT (the first quoted string), or "none".
+std::string crs_name(const std::string& wkt) {
+    const auto a = wkt.find('"');
+    if (a == std::string::npos) return "none";
+    const auto b = wkt.find('"', a + 1);
+    return b == std::string::npos ? wkt.substr(a + 1) : wkt.substr(a + 1, b - a - 1);
+}
+
+/// What each `dem` object's raster holds (docs/terrain.md); throws IoError for a raster that
+/// cannot be read. Empty without the GDAL adapter.
+std::vector<io::DemRaster> dem_rasters(const io::SceneDescription& d) {
+    std::vector<io::DemRaster> out;
+#if ARARAT_HAVE_HEAVY
+    for (const auto& dem : d.dems) {
+        io::DemRaster r = io::read_dem_raster(dem.filename);
+        r.heights.clear();
+        r.heights.shrink_to_fit();
+        out.push_back(std::move(r));
+    }
+#else
+    (void)d;
+#endif
+    return out;
+}
+
 int run_info(const InfoOptions& o, const GlobalOptions& g) {
     io::ReadOptions ro;
     ro.material_libraries = o.materials;
     ro.require_materials = !o.allow_undefined;
     const io::SceneDescription d = io::read_scene(o.scene, ro);
     const io::SceneStats s = io::compute_scene_stats(d);
+    const std::vector<io::DemRaster> dems = dem_rasters(d);
     const std::uint64_t prims = s.stored.total();
     // The traced scene as `render` builds it: memory held (primitives + hierarchies), and the
     // one-sided area of finite primitives per unit area of their xy bounds (an LAI for canopies).
@@ -89,6 +116,21 @@ int run_info(const InfoOptions& o, const GlobalOptions& g) {
         if (traced) j["traced_memory_bytes"] = traced_bytes;
         j["area_index"] = area_index;
         j["memory_bytes_per_primitive"] = prims ? double(s.memory_bytes) / double(prims) : 0.0;
+        nlohmann::json dj = nlohmann::json::array();
+        for (std::size_t i = 0; i < dems.size(); ++i) {
+            const io::DemRaster& r = dems[i];
+            dj.push_back({{"file", d.dems[i].filename},
+                          {"driver", r.driver},
+                          {"cols", r.cols},
+                          {"rows", r.rows},
+                          {"geotransform", {r.x0, r.dx, 0.0, r.y0, 0.0, r.dy}},
+                          {"georeferenced", r.georeferenced},
+                          {"crs", crs_name(r.crs_wkt)},
+                          {"crs_wkt", r.crs_wkt},
+                          {"area_or_point", r.area_or_point},
+                          {"nodata_cells", r.nodata_cells}});
+        }
+        j["dem_rasters"] = dj;
         j["notes"] = s.notes;
         j["warnings"] = d.warnings;
         std::cout << j.dump(2) << "\n";
@@ -127,6 +169,14 @@ int run_info(const InfoOptions& o, const GlobalOptions& g) {
         out << "bounds     [" << s.bounds.lo.x << ", " << s.bounds.lo.y << ", " << s.bounds.lo.z
             << "] .. [" << s.bounds.hi.x << ", " << s.bounds.hi.y << ", " << s.bounds.hi.z << "]"
             << (s.unbounded ? "  (plus infinite planes)" : "") << "\n";
+    }
+    for (std::size_t i = 0; i < dems.size(); ++i) {
+        const io::DemRaster& r = dems[i];
+        out << "dem        " << d.dems[i].filename << ": " << r.driver << ", " << r.cols << " x " << r.rows
+            << " pixels of " << r.dx << " x " << -r.dy << ", corner (" << std::setprecision(12) << r.x0 << ", " << r.y0
+            << std::setprecision(6) << "), CRS " << crs_name(r.crs_wkt) << ", pixel is " << r.area_or_point
+            << (r.georeferenced ? "" : " (not georeferenced: unit pixels)") << ", " << r.nodata_cells
+            << " nodata cells\n";
     }
     out << "materials  (rendered primitives, one-sided area)\n";
     for (const auto& m : s.materials)

@@ -67,3 +67,34 @@ TEST_CASE("ararat info --json --materials: counts and areas", "[reader][cli]") {
     CHECK(j["materials"][0]["area"].get<double>() == Approx(3 * 2.0));
     CHECK(j["bounds"]["max"][1].get<double>() == Approx(7.0));
 }
+
+TEST_CASE("ararat info: a dem object's raster, its geotransform, CRS and pixel convention", "[reader][cli]") {
+#if ARARAT_HAVE_HEAVY
+    TempDir dir;
+    dir.write("g.asc", "ncols 4\nnrows 3\nxllcenter 500012.5\nyllcenter 4600012.5\ncellsize 25.0\n"
+                       "NODATA_value -9999\n1 2 3 4\n5 -9999 7 8\n9 10 11 12\n");
+    const std::string lib = dir.write("m.matlib", "srm soil 0.2\n");
+    const std::string obj = dir.write("s.obj", "usemtl soil\ndem -filename g.asc\n");
+    std::string out, err;
+    REQUIRE(run("info --json --materials '" + lib + "' '" + obj + "'", dir, out, err) == 0);
+    const auto j = nlohmann::json::parse(out);
+    REQUIRE(j["dem_rasters"].size() == 1);
+    const auto& r = j["dem_rasters"][0];
+    CHECK(r["driver"] == "AAIGrid");
+    CHECK(r["cols"] == 4);
+    CHECK(r["rows"] == 3);
+    // centre-registered grid: GDAL's corner-based transform, not shifted a second time
+    CHECK(r["geotransform"][0].get<double>() == 500000.0);
+    CHECK(r["geotransform"][3].get<double>() == 4600075.0);
+    CHECK(r["geotransform"][5].get<double>() == -25.0);
+    CHECK(r["nodata_cells"] == 1);
+    CHECK(r["area_or_point"] == "Point");  // GDAL marks a centre-registered grid pixel-is-point
+    REQUIRE(run("info --materials '" + lib + "' '" + obj + "'", dir, out, err) == 0);
+    CHECK(out.find("AAIGrid, 4 x 3 pixels of 25 x 25") != std::string::npos);
+    // an unreadable raster: status 1, one line naming it
+    dir.write("g.asc", "this is not a raster\n");
+    REQUIRE(run("info --materials '" + lib + "' '" + obj + "'", dir, out, err) == 1);
+    CHECK(err.find("g.asc") != std::string::npos);
+    CHECK(std::count(err.begin(), err.end(), '\n') == 1);
+#endif
+}
