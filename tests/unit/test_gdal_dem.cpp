@@ -2,8 +2,6 @@
 // heights at pixel centres, nodata as NaN, pixel-is-point never shifted twice, rotated
 // transforms refused, legacy HIPL DEMs without GDAL. Rasters are written as text (ESRI ASCII
 // grids and GDAL VRTs), so the tests need no GDAL writer.
-#include <unistd.h>
-
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -12,29 +10,14 @@
 #include "ararat/core/error.hpp"
 #include "ararat/io/dem_source.hpp"
 #include "catch.hpp"
+#include "test_reader_util.hpp"
 
 #if ARARAT_HAVE_HEAVY  // the GDAL adapter exists only in builds with the heavy dependencies
 
 using namespace ararat;
-namespace fs = std::filesystem;
+using reader_test::TempDir;
 
 namespace {
-struct Dir {
-    fs::path d;
-    Dir() {
-        static int k = 0;
-        d = fs::temp_directory_path() / ("ararat_dem_" + std::to_string(::getpid()) + "_" + std::to_string(k++));
-        fs::create_directories(d);
-    }
-    ~Dir() {
-        std::error_code ec;
-        fs::remove_all(d, ec);
-    }
-    std::string put(const std::string& n, const std::string& t) const {
-        std::ofstream(d / n) << t;
-        return (d / n).string();
-    }
-};
 // 4 columns x 3 rows, UTM-sized corner; row 0 is the northern row
 const char* kGrid = "ncols 4\nnrows 3\nxllcorner 500000.0\nyllcorner 4600000.0\ncellsize 25.0\nNODATA_value -9999\n"
                     "1 2 3 4\n5 -9999 7 8\n9 10 11 12\n";
@@ -56,8 +39,8 @@ std::string error_of(const std::string& path) {
 }  // namespace
 
 TEST_CASE("DEM raster: an ESRI ASCII grid with its corner, pixel centres and nodata", "[gdal]") {
-    Dir t;
-    const auto r = io::read_dem_raster(t.put("g.asc", kGrid));
+    TempDir t;
+    const auto r = io::read_dem_raster(t.write("g.asc", kGrid));
     CHECK(r.cols == 4);
     CHECK(r.rows == 3);
     CHECK(r.georeferenced);
@@ -77,21 +60,21 @@ TEST_CASE("DEM raster: an ESRI ASCII grid with its corner, pixel centres and nod
 }
 
 TEST_CASE("DEM raster: a grid given by its centre is not shifted twice", "[gdal]") {
-    Dir t;
+    TempDir t;
     std::string g = kGrid;
     g.replace(g.find("xllcorner 500000.0"), 18, "xllcenter 500012.5");
     g.replace(g.find("yllcorner 4600000.0"), 19, "yllcenter 4600012.5");
-    const auto r = io::read_dem_raster(t.put("c.asc", g));
+    const auto r = io::read_dem_raster(t.write("c.asc", g));
     CHECK(r.x0 == 500000.0);  // GDAL turns the centre into the corner once; we keep it
     CHECK(r.y0 == 4600075.0);
     CHECK(r.centre_x(0) == 500012.5);
 }
 
 TEST_CASE("DEM raster: VRT geotransforms: north-up read exactly, pixel-is-point reported, rotation refused", "[gdal]") {
-    Dir t;
-    t.put("g.asc", kGrid);
+    TempDir t;
+    t.write("g.asc", kGrid);
     const auto r = io::read_dem_raster(
-        t.put("n.vrt", vrt("g.asc", "1000.0, 2.0, 0.0, 2000.0, 0.0, -3.0",
+        t.write("n.vrt", vrt("g.asc", "1000.0, 2.0, 0.0, 2000.0, 0.0, -3.0",
                            "  <Metadata>\n    <MDI key=\"AREA_OR_POINT\">Point</MDI>\n  </Metadata>\n")));
     CHECK(r.x0 == 1000.0);
     CHECK(r.y0 == 2000.0);
@@ -100,20 +83,20 @@ TEST_CASE("DEM raster: VRT geotransforms: north-up read exactly, pixel-is-point 
     CHECK(r.area_or_point == "Point");
     CHECK(r.driver == "VRT");
     CHECK(std::isnan(r.at(1, 1)));  // the VRT band's own nodata value
-    const std::string e = error_of(t.put("r.vrt", vrt("g.asc", "1000.0, 2.0, 0.5, 2000.0, 0.25, -3.0")));
+    const std::string e = error_of(t.write("r.vrt", vrt("g.asc", "1000.0, 2.0, 0.5, 2000.0, 0.25, -3.0")));
     CHECK(e.find("r.vrt") != std::string::npos);
     CHECK(e.find("rotated") != std::string::npos);
 }
 
 TEST_CASE("DEM raster: bad input is refused with the file's name", "[gdal]") {
-    Dir t;
-    CHECK(error_of(t.put("x.tif", "not a raster")).find("x.tif") != std::string::npos);
-    CHECK(error_of((t.d / "missing.asc").string()).find("missing.asc") != std::string::npos);
+    TempDir t;
+    CHECK(error_of(t.write("x.tif", "not a raster")).find("x.tif") != std::string::npos);
+    CHECK(error_of(t.path.string() + "/missing.asc").find("missing.asc") != std::string::npos);
     const std::string all = "ncols 2\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\nNODATA_value -1\n-1 -1\n-1 -1\n";
-    CHECK(error_of(t.put("a.asc", all)).find("every pixel of the DEM is nodata") != std::string::npos);
+    CHECK(error_of(t.write("a.asc", all)).find("every pixel of the DEM is nodata") != std::string::npos);
     const std::string tiny = "ncols 1\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n5\n";
-    CHECK(error_of(t.put("t.asc", tiny)).find("2 x 2") != std::string::npos);
-    CHECK_THROWS_AS(io::read_dem_raster(t.put("g.asc", kGrid), 2), IoError);
+    CHECK(error_of(t.write("t.asc", tiny)).find("2 x 2") != std::string::npos);
+    CHECK_THROWS_AS(io::read_dem_raster(t.write("g.asc", kGrid), 2), IoError);
 }
 
 TEST_CASE("DEM raster: the legacy HIPL DEM (flat, every height 1.0) without GDAL", "[gdal]") {

@@ -226,6 +226,12 @@ TEST_CASE("reader errors: surface materials out of range (checked at the end of 
     const std::string bad3 =
         dir.write("bad3.obj", "mtllib mix.matlib\n" + V3 + "usemtl m\nf 1 2 3\n");
     require_error([&] { read_scene(bad3); }, dir / "mix.matlib" + ":2: ", "outside [0, 1]");
+    // under a bump map (reached like a mix component; ararat info once let it through)
+    dir.write("bumps.tif", "x");
+    dir.write("bump.matlib", "srm hot 1.01\nbump b bumps.tif material=hot height=0.01\n");
+    const std::string bad4 =
+        dir.write("bad4.obj", "mtllib bump.matlib\n" + V3 + "usemtl b\nf 1 2 3\n");
+    require_error([&] { read_scene(bad4); }, dir / "bump.matlib" + ":1: ", "outside [0, 1]");
     // defined but unused: no error
     const std::string unused = dir.write("unused.obj", "mtllib m.matlib\n" + V3 + "f 1 2 3\n");
     CHECK_NOTHROW(read_scene(unused));

@@ -10,8 +10,6 @@
 #include <unistd.h>
 #include <cmath>
 #include <filesystem>
-#include <map>
-#include <set>
 
 #include "ararat/core/error.hpp"
 #include "ararat/core/version.hpp"

@@ -785,40 +785,26 @@ std::vector<char> materials_used_by_primitives(const SceneDescription& d) {
 
 void check_surface_materials(const SceneDescription& d) {
     const std::size_t nm = d.materials.size();
-    std::vector<char> used = materials_used_by_primitives(d);
     auto where = [&](const MaterialDesc& m) {
         const std::string loc = m.loc.file < d.files.size() ? d.files[m.loc.file] : std::string();
         return loc;
     };
-    // Materials reached through mix components and matmap entries are used too (worklist).
-    std::vector<std::uint32_t> work;
-    for (std::size_t k = 0; k < nm; ++k)
-        if (used[k]) work.push_back(std::uint32_t(k));
-    auto reach = [&](std::uint32_t j) {
-        if (j < nm && !used[j]) {
-            used[j] = 1;
-            work.push_back(j);
-        }
-    };
-    while (!work.empty()) {
-        const std::uint32_t k = work.back();
-        work.pop_back();
+    // Materials reached through mixes, bump maps and material maps are used too.
+    const std::vector<char> used = reachable_materials(d, materials_used_by_primitives(d));
+    for (std::size_t k = 0; k < nm; ++k) {
+        if (!used[k]) continue;
         const MaterialDesc& m = d.materials[k];
         if (!m.defined)
             throw ParseError(
                 where(m), int(m.loc.line),
                 "material '" + m.name + "' is used but not defined in any material library");
-        if (m.kind == MaterialDesc::Kind::mix)
-            for (std::uint32_t cpt : m.components) reach(cpt);
-        if (m.kind == MaterialDesc::Kind::matmap)
-            for (const auto& [dn, name] : m.dn_materials) {
-                const std::uint32_t j = find_material(d, name);
-                if (j == kNone || !d.materials[j].defined)
-                    throw ParseError(where(m), int(m.loc.line),
-                                     "material map '" + m.name + "': DN " + std::to_string(dn) +
-                                         " names undefined material '" + name + "'");
-                reach(j);
-            }
+        for (const auto& [dn, name] : m.dn_materials) {
+            const std::uint32_t j = find_material(d, name);
+            if (j == kNone || !d.materials[j].defined)
+                throw ParseError(where(m), int(m.loc.line),
+                                 "material map '" + m.name + "': DN " + std::to_string(dn) +
+                                     " names undefined material '" + name + "'");
+        }
     }
     for (std::size_t k = 0; k < nm; ++k) {
         if (!used[k]) continue;

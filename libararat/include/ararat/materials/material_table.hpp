@@ -272,6 +272,7 @@ public:
         Entry e;
         e.name = name;
         e.kind = MaterialKind::transparent;
+        any_transparent_ = true;
         return push(std::move(e));
     }
 
@@ -336,10 +337,9 @@ public:
 
     // --- the integrator's interface --------------------------------------------------------
 
-    bool any_transparent() const {
-        return std::any_of(entries_.begin(), entries_.end(),
-                           [](const Entry& e) { return e.kind == MaterialKind::transparent; });
-    }
+    /// Whether any material lets rays through (then shadow rays walk their hits); kept as a flag,
+    /// since every shadow ray asks.
+    bool any_transparent() const { return any_transparent_; }
     bool any_maps() const { return !maps_.empty(); }
     bool any_bumps() const { return !bumps_.empty(); }
 
@@ -592,6 +592,7 @@ private:
     std::vector<MaterialMap> maps_;
     std::vector<brdf::VpdParams> vpd_;  ///< per vpd material (omega in its channel)
     std::vector<BumpMap> bumps_;
+    bool any_transparent_ = false;
 };
 
 }  // namespace ararat

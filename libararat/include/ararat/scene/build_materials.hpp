@@ -100,29 +100,6 @@ inline brdf::VpdParams vpd_params(const MaterialDesc& m, const std::string& wher
     return p;
 }
 
-/// `used` closed over mix components and material-map entries.
-inline std::vector<char> reachable_materials(const SceneDescription& d, std::vector<char> used) {
-    used.resize(d.materials.size(), 0);
-    std::vector<std::uint32_t> work;
-    for (std::uint32_t k = 0; k < used.size(); ++k)
-        if (used[k]) work.push_back(k);
-    auto reach = [&](std::uint32_t j) {
-        if (j < used.size() && !used[j]) {
-            used[j] = 1;
-            work.push_back(j);
-        }
-    };
-    while (!work.empty()) {
-        const MaterialDesc& m = d.materials[work.back()];
-        work.pop_back();
-        for (std::uint32_t c : m.components) reach(c);
-        for (const auto& e : m.dn_materials)
-            for (std::uint32_t j = 0; j < d.materials.size(); ++j)
-                if (d.materials[j].name == e.second) reach(j);
-    }
-    return used;
-}
-
 /// The texel materials of material map i: its image's DNs through its `DN material` lines.
 inline MaterialMap material_map(const SceneDescription& d, std::uint32_t i, const MaterialBuildOptions& opt) {
     const MaterialDesc& m = d.materials[i];

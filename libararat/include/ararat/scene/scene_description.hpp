@@ -128,4 +128,29 @@ struct SceneDescription {
     }
 };
 
+/// `used` (one flag per material, e.g. the materials primitives name) closed over what a used
+/// material stands for: mix components, a bump map's material, material-map entries (by name;
+/// names no material has are left to the caller to report).
+inline std::vector<char> reachable_materials(const SceneDescription& d, std::vector<char> used) {
+    used.resize(d.materials.size(), 0);
+    std::vector<std::uint32_t> work;
+    for (std::uint32_t k = 0; k < used.size(); ++k)
+        if (used[k]) work.push_back(k);
+    auto reach = [&](std::uint32_t j) {
+        if (j < used.size() && !used[j]) {
+            used[j] = 1;
+            work.push_back(j);
+        }
+    };
+    while (!work.empty()) {
+        const MaterialDesc& m = d.materials[work.back()];
+        work.pop_back();
+        for (std::uint32_t c : m.components) reach(c);
+        for (const auto& e : m.dn_materials)
+            for (std::uint32_t j = 0; j < d.materials.size(); ++j)
+                if (d.materials[j].name == e.second) reach(j);
+    }
+    return used;
+}
+
 }  // namespace ararat
