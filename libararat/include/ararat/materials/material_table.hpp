@@ -398,14 +398,6 @@ public:
         return sample_other(m, sh, u0, u1, u2, wl, s);
     }
 
-    /// Per-band reflectance rho (transmit = false) or transmittance tau of a bi-Lambertian
-    /// material at the path's wavelengths.
-    SpectralBundle lambertian(std::uint32_t m, bool transmit, const PathWavelengths& wl) const {
-        const Entry& e = entries_[m];
-        if (e.kind != MaterialKind::lambertian) return SpectralBundle(n_bands_, 0.f);
-        return channel(e.values + (transmit ? stored() : 0), wl);
-    }
-
 private:
     std::size_t stored() const { return impulse_ ? n_bands_ : grid_n_; }
 
