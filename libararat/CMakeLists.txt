@@ -94,7 +94,11 @@ if(ARARAT_WITH_HEAVY)
   endif()
 endif()
 if(TARGET ararat_job)
-  target_compile_definitions(ararat_job PRIVATE ARARAT_HAVE_IMAGE=$<BOOL:$<TARGET_EXISTS:ararat_image>>)
+  target_compile_definitions(ararat_job PRIVATE ARARAT_HAVE_IMAGE=$<BOOL:$<TARGET_EXISTS:ararat_image>>
+                             ARARAT_HAVE_GDAL=$<BOOL:$<TARGET_EXISTS:ararat_gdal>>)
+  if(TARGET ararat_gdal)
+    target_link_libraries(ararat_job PUBLIC ararat_gdal)
+  endif()
   # The source commit recorded in every result's provenance, refreshed at each build.
   set(_gen ${CMAKE_BINARY_DIR}/generated)
   add_custom_target(ararat_git_commit

@@ -515,7 +515,9 @@ TEST_CASE("height field: shading normals from central differences; a tilted plan
     for (std::size_t j = 0; j < ny; ++j)
         for (std::size_t i = 0; i < nx; ++i)
             h[j * nx + i] = float(a * (x0 + (double(i) + 0.5) * dx) + bslope * (y0 + (double(j) + 0.5) * dy));
-    const HeightField hf({x0, y0}, dx, dy, nx, ny, h);
+    HeightField hf({x0, y0}, dx, dy, nx, ny, h);
+    CHECK_FALSE(hf.smooth_normals());  // the default: ns = ng
+    hf.set_smooth_normals(true);
     const Vec3d n = normalize(Vec3d{-a, -bslope, 1});
     for (std::size_t j = 0; j < ny; ++j)
         for (std::size_t i = 0; i < nx; ++i) CHECK(length(hf.sample_normal(i, j) - n) < 1e-12);

@@ -17,6 +17,7 @@
 #include "ararat/image/image_io.hpp"
 #include "ararat/integrator/periodic.hpp"
 #include "ararat/integrator/render.hpp"
+#include "ararat/io/dem_source.hpp"
 #include "ararat/io/results.hpp"
 #include "ararat/io/scene_reader.hpp"
 #include "ararat/scene/build_materials.hpp"
@@ -313,7 +314,20 @@ RunResult run_job(const JobSpec& job, const RunOptions& opt) {
     res.stats.threads = threads > 0 ? threads : int(tbb::this_task_arena::max_concurrency());
     res.provenance.threads = res.stats.threads;
     const auto tb = std::chrono::steady_clock::now();
-    const SceneAdapter geom(d);
+    BuildSceneOptions bo;
+#if ARARAT_HAVE_GDAL
+    bo.load_dem = [](const DemDesc& dem) { return read_dem_raster(dem.filename); };
+#endif
+    bo.check_dem = [&](const DemDesc& dem, const DemRaster& r) {
+        // a class raster (a material map on the DEM) must be on the DEM's grid, texel per sample
+        if (const MaterialMap* cm = mats.material_map(dem.tag.material))
+            if (cm->cols != r.cols || cm->rows != r.rows)
+                throw JobError(dem.filename, 0, "the DEM has " + std::to_string(r.cols) + " x " + std::to_string(r.rows) +
+                                                    " samples but its material map '" + mats.entry(dem.tag.material).name +
+                                                    "' has " + std::to_string(cm->cols) + " x " + std::to_string(cm->rows) +
+                                                    " texels: a class raster must be on the DEM's grid");
+    };
+    const SceneAdapter geom(d, bo);
     res.stats.build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tb).count();
     res.stats.scene_primitives = geom.instanced_primitives();
     res.stats.stored_primitives = geom.stored_primitives();
@@ -337,6 +351,34 @@ RunResult run_job(const JobSpec& job, const RunOptions& opt) {
     else if (job.sensor.target) xy = *job.sensor.target;
     else if (!perspective)
         throw JobError(job.source, 0, "the scene has no finite geometry: give sensor.target (and scene.tile if periodic)");
+    if (job.scene.periodic && geom.geometry().has_height_fields()) {
+        // A DEM as the ground of a periodic scene: it must span the tile and its opposite
+        // edges must match, or the repetition would have gaps and steps.
+        const auto& protos = geom.geometry().prototypes();
+        const auto& dems = protos[geom.geometry().root()].primitives.height_fields();
+        std::size_t all = 0;
+        for (const auto& p : protos) all += p.primitives.height_fields().size();
+        if (all != dems.size() || dems.size() != 1)
+            throw JobError(job.source, 0, "periodic scene: a DEM can be the ground of a periodic scene only as the "
+                                          "one DEM of the scene, not cloned or rotated (" + job.scene.objects + ")");
+        const HeightField& h = *dems.front();
+        const Vec3r a = h.vertex(0, 0), b = h.vertex(h.samples_x() - 1, h.samples_y() - 1);
+        const std::array<double, 4> ext{std::min(double(a.x), double(b.x)) + off.x, std::min(double(a.y), double(b.y)) + off.y,
+                                        std::max(double(a.x), double(b.x)) + off.x, std::max(double(a.y), double(b.y)) + off.y};
+        if (!job.scene.tile) {
+            xy = ext;
+        } else {
+            const double tol = 1e-6 * std::max(ext[2] - ext[0], ext[3] - ext[1]);
+            for (int k = 0; k < 4; ++k)
+                if (!(std::abs(xy[std::size_t(k)] - ext[std::size_t(k)]) <= tol))
+                    throw JobError(job.source, 0, "periodic scene: scene.tile " + fmt_rect(xy) + " differs from the DEM's " +
+                                                      "extent " + fmt_rect(ext) + " (its pixel centres): the DEM must span " +
+                                                      "the tile exactly (omit scene.tile to use its extent)");
+        }
+        if (const std::string why = periodic_edge_mismatch(h); !why.empty())
+            throw JobError(job.source, 0, "periodic scene: the DEM does not tile: " + why +
+                                              " (opposite edges must hold the same heights)");
+    }
     if (job.scene.periodic) {
         if (fb.empty() && !job.scene.tile)
             throw JobError(job.source, 0, "periodic scene without finite geometry: give scene.tile");
@@ -345,7 +387,8 @@ RunResult run_job(const JobSpec& job, const RunOptions& opt) {
         if (geom.has_tilted_plane())
             throw JobError(job.source, 0, "periodic scene with a non-horizontal infinite plane: it cannot tile");
         if (!job.scene.tile)
-            res.warnings.push_back(job.source + ": periodic scene without scene.tile: the scene's xy bounds " +
+            res.warnings.push_back(job.source + ": periodic scene without scene.tile: the " +
+                                   (geom.geometry().has_height_fields() ? "DEM's extent " : "scene's xy bounds ") +
                                    fmt_rect(xy) + " are used as the tile (give scene.tile to repeat another area)");
         if (!fb.empty()) {
             const double wx = xy[2] - xy[0], wy = xy[3] - xy[1];

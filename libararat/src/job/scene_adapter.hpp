@@ -14,13 +14,14 @@ namespace ararat::io {
 class SceneAdapter {
 public:
     using Hit = TraceHit;
-    explicit SceneAdapter(const SceneDescription& d) : g_(build_scene_geometry(d, {}, TbbExecutor{})) {}
+    explicit SceneAdapter(const SceneDescription& d, const BuildSceneOptions& o = {})
+        : g_(build_scene_geometry(d, o, TbbExecutor{})) {}
 
     bool intersect(Ray& ray, Hit& hit) const { return g_.intersect(ray, hit); }
     bool occluded(const Ray& ray) const { return g_.occluded(ray); }
     [[gnu::always_inline]] SurfaceRecord surface(const Ray& ray, const Hit& hit) const { return g_.surface(ray, hit); }
-    /// Infinite planes are the ground (DEMs join them later): light scattered once by them and
-    /// by nothing else is "single uncollided".
+    /// Infinite planes and DEMs are the ground: light scattered once by them and by nothing else
+    /// is "single uncollided".
     bool is_ground(const Hit& hit) const { return g_.is_ground(hit); }
     Bbox3<Real> finite_bounds() const { return g_.finite_bounds(); }
     /// world = traced + offset (re-centring, docs/architecture.md).

@@ -702,6 +702,7 @@ private:
                 if (!(dm.extent_x > 0 && dm.extent_y > 0)) fail(c, "dem extent must be positive");
             } else if (t == "-origin") {
                 once(have_origin, t);
+                dm.origin_given = true;
                 dm.origin.x = number(c, tk, "origin", syn);
                 dm.origin.y = number(c, tk, "origin", syn);
                 Tokens peek = tk;

@@ -43,9 +43,14 @@
 /// other primitives, intersect() writes hit only when it finds one with t in (t_min, t_max) (the
 /// caller passes t_max = its closest hit so far), and occluded() is true iff intersect() would be.
 ///
-/// **Surface record.** ng: the hit triangle's unit normal, on its +z side (z up). ns: the
-/// per-sample normals (central differences of the heights, one-sided at the DEM's edges and next
-/// to nodata) interpolated over the triangle, flipped into ng's hemisphere. uv: the position
+/// **Surface record.** ng: the hit triangle's unit normal, on its +z side (z up). ns: ng by
+/// default: the DEM is its triangles, so energy closure and reciprocity hold exactly and a
+/// mesh of the same triangles renders the same (a white rough DEM in a periodic scene under a
+/// uniform sky gives HDRF 1; with interpolated shading normals it loses ~0.2 %, and a
+/// white-noise DEM under a grazing sun gives another BRF than its triangles). With
+/// set_smooth_normals(true), ns is the per-sample normals (central differences of the
+/// heights, one-sided at the DEM's edges and next to nodata) interpolated over the triangle,
+/// flipped into ng's hemisphere: a rendering aid, not physics. uv: the position
 /// over the raster's extent, u = (x - x0) / (nx dx) along the columns (x), v = (y - y0) /
 /// (ny dy) along the rows (the first row at v near 0): sample (i, j) is at
 /// ((i + 0.5) / nx, (j + 0.5) / ny), the centre of texel (row j, column i) of a co-registered
@@ -199,6 +204,10 @@ public:
     /// The root's level L: the hierarchy has levels 1 .. L, the root covers 2^L x 2^L cells.
     int levels() const { return levels_; }
     std::uint32_t material() const { return material_; }
+    /// Shading normals interpolated from the samples (true) or the triangles' own (false, the
+    /// default; see the file comment).
+    void set_smooth_normals(bool on) { smooth_ = on; }
+    bool smooth_normals() const { return smooth_; }
     /// The grid as given: the first pixel's outer corner and the signed spacing.
     Vec2d corner() const { return {x0_, y0_}; }
     Vec2d spacing() const { return {dx_, dy_}; }
@@ -283,9 +292,12 @@ public:
         Vec3d n = cross(e1, e2);
         if (n.z < 0) n = -n;  // up (n.z != 0: cells have non-zero width and height)
         s.ng = detail::unit_real(n);
-        const Vec3d ni = sample_normal(i, j) * w0 + sample_normal(i1, j1) * w1 + sample_normal(i2, j2) * w2;
-        const double len2 = length_squared(ni);
-        s.ns = len2 > 0 && std::isfinite(len2) ? detail::unit_real(dot(ni, n) < 0 ? -ni : ni) : s.ng;
+        s.ns = s.ng;
+        if (smooth_) {
+            const Vec3d ni = sample_normal(i, j) * w0 + sample_normal(i1, j1) * w1 + sample_normal(i2, j2) * w2;
+            const double len2 = length_squared(ni);
+            if (len2 > 0 && std::isfinite(len2)) s.ns = detail::unit_real(dot(ni, n) < 0 ? -ni : ni);
+        }
         s.uv = {detail::unit_interval((double(i) + fx + 0.5) / double(nx_)),
                 detail::unit_interval((double(j) + fy + 0.5) / double(ny_))};
         s.dpdu = Vec3r(dpdfx * double(nx_));
@@ -652,6 +664,7 @@ private:
     std::vector<Level> level_;      ///< level_[k] for k = 0 (the cells) .. levels_
     Bbox3<Real> bounds_;
     std::uint32_t material_ = 0;
+    bool smooth_ = false;
 };
 
 }  // namespace ararat

@@ -4,12 +4,18 @@
 /// reference (type in the top 3 bits, index in the low 29), and a switch per query. No virtual
 /// calls; the hierarchy stores PrimRefs and calls back here. Planes (infinite) are not part of
 /// the set: the scene keeps them outside the hierarchy.
+///
+/// Height fields (DEMs, geometry/height_field.hpp) are primitives like the others, one per
+/// `dem` object, each with its own min-max hierarchy under one leaf of the scene's; they are
+/// held through shared pointers (a 4096^2 DEM is 100 MB: copies of a set share them).
 #include <array>
 #include <cstddef>
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <stdexcept>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -19,6 +25,7 @@
 #include "ararat/geometry/cylinder.hpp"
 #include "ararat/geometry/disc.hpp"
 #include "ararat/geometry/ellipsoid.hpp"
+#include "ararat/geometry/height_field.hpp"
 #include "ararat/geometry/sphere.hpp"
 #include "ararat/geometry/spheroid.hpp"
 #include "ararat/geometry/surface.hpp"
@@ -26,8 +33,15 @@
 
 namespace ararat {
 
-enum class PrimType : std::uint8_t { triangle, disc, sphere, cylinder, ellipsoid, spheroid };
-inline constexpr int kPrimTypeCount = 6;
+enum class PrimType : std::uint8_t { triangle, disc, sphere, cylinder, ellipsoid, spheroid, height_field };
+inline constexpr int kPrimTypeCount = 7;
+
+/// The material index of a primitive (a data member, or an accessor for height fields).
+template <class P>
+std::uint32_t material_of(const P& p) {
+    if constexpr (requires { p.material(); }) return p.material();
+    else return p.material;
+}
 
 /// Type (3 bits) and index within that type's array (29 bits) of one primitive.
 struct PrimRef {
@@ -60,6 +74,7 @@ public:
             case PrimType::sphere: return f(spheres_[i]);
             case PrimType::cylinder: return f(cylinders_[i]);
             case PrimType::ellipsoid: return f(ellipsoids_[i]);
+            case PrimType::height_field: return f(*height_fields_[i]);
             case PrimType::spheroid: break;
         }
         return f(spheroids_[i]);
@@ -93,6 +108,24 @@ public:
     PrimRef add(const Cylinder& p) { return push(cylinders_, p, PrimType::cylinder); }
     PrimRef add(const Ellipsoid& p) { return push(ellipsoids_, p, PrimType::ellipsoid); }
     PrimRef add(const Spheroid& p) { return push(spheroids_, p, PrimType::spheroid); }
+    /// A height field, shared (not copied).
+    PrimRef add(std::shared_ptr<const HeightField> p) {
+        if (!p) throw std::invalid_argument("PrimitiveSet::add: null height field");
+        return push(height_fields_, std::move(p), PrimType::height_field);
+    }
+    /// Primitive r of `from` appended to this set, with its per-vertex data (triangles) and
+    /// sharing its height field.
+    PrimRef append(const PrimitiveSet& from, PrimRef r) {
+        const std::uint32_t i = r.index();
+        switch (r.type()) {
+            case PrimType::triangle: return add(from.triangles_[i], from.triangle_normals(i), from.triangle_uv(i));
+            case PrimType::height_field: return add(from.height_fields_[i]);
+            default: return from.visit(r, [&](const auto& prim) -> PrimRef {
+                if constexpr (std::is_same_v<std::decay_t<decltype(prim)>, HeightField>) return PrimRef{};
+                else return add(prim);
+            });
+        }
+    }
 
     /// Number of primitives of all types.
     std::size_t size() const { return refs_.size(); }
@@ -132,12 +165,18 @@ public:
         return visit(p, [](const auto& prim) { return prim.area(); });
     }
     std::uint32_t material(PrimRef p) const {
-        return visit(p, [](const auto& prim) { return prim.material; });
+        return visit(p, [](const auto& prim) { return material_of(prim); });
     }
     /// Bytes held by the arrays (capacity, not size).
     std::size_t memory_bytes() const {
         return bytes(triangles_) + bytes(triangle_normals_) + bytes(triangle_uv_) + bytes(discs_) + bytes(spheres_) +
-               bytes(cylinders_) + bytes(ellipsoids_) + bytes(spheroids_) + bytes(refs_);
+               bytes(cylinders_) + bytes(ellipsoids_) + bytes(spheroids_) + bytes(refs_) + height_field_bytes();
+    }
+    /// Bytes held by the height fields (heights, coordinates and their hierarchies).
+    std::size_t height_field_bytes() const {
+        std::size_t n = bytes(height_fields_);
+        for (const auto& h : height_fields_) n += sizeof(HeightField) + h->memory_bytes();
+        return n;
     }
     /// Number of primitives of one type.
     std::size_t count(PrimType t) const {
@@ -148,6 +187,7 @@ public:
             case PrimType::cylinder: return cylinders_.size();
             case PrimType::ellipsoid: return ellipsoids_.size();
             case PrimType::spheroid: return spheroids_.size();
+            case PrimType::height_field: return height_fields_.size();
         }
         return 0;
     }
@@ -159,6 +199,7 @@ public:
             case PrimType::cylinder: cylinders_.reserve(n); break;
             case PrimType::ellipsoid: ellipsoids_.reserve(n); break;
             case PrimType::spheroid: spheroids_.reserve(n); break;
+            case PrimType::height_field: height_fields_.reserve(n); break;
         }
     }
 
@@ -171,6 +212,7 @@ public:
     const std::vector<Cylinder>& cylinders() const { return cylinders_; }
     const std::vector<Ellipsoid>& ellipsoids() const { return ellipsoids_; }
     const std::vector<Spheroid>& spheroids() const { return spheroids_; }
+    const std::vector<std::shared_ptr<const HeightField>>& height_fields() const { return height_fields_; }
 
 private:
     static constexpr std::array<Vec3r, 3> kNoNormals{};
@@ -199,6 +241,7 @@ private:
     std::vector<Cylinder> cylinders_;
     std::vector<Ellipsoid> ellipsoids_;
     std::vector<Spheroid> spheroids_;
+    std::vector<std::shared_ptr<const HeightField>> height_fields_;
     std::vector<PrimRef> refs_;
 };
 

@@ -7,30 +7,14 @@
 /// north-up raster), and its height is sampled at the pixel centre, (x0 + (col + 1/2) dx,
 /// y0 + (row + 1/2) dy). For pixel-is-point rasters GDAL has already shifted the transform by
 /// half a pixel; it is never shifted again (AREA_OR_POINT is only reported).
-#include <cmath>
-#include <cstddef>
-#include <limits>
 #include <string>
-#include <vector>
+
+#include "ararat/scene/scene_description.hpp"
 
 namespace ararat::io {
 
-struct DemRaster {
-    int cols = 0, rows = 0;
-    double x0 = 0, y0 = 0;   ///< outer corner of the first pixel (geotransform[0], [3])
-    double dx = 1, dy = -1;  ///< pixel size along x and y (geotransform[1], [5]; dy < 0 north-up)
-    std::vector<float> heights;  ///< row-major, first row first; NaN = nodata (value or mask)
-    std::string crs_wkt;         ///< the raster's coordinate reference system ("" if none)
-    std::string area_or_point = "Area";  ///< GDAL's AREA_OR_POINT ("Area" or "Point")
-    std::string driver;          ///< GDAL driver short name, or "HIPL"
-    std::size_t nodata_cells = 0;
-    bool georeferenced = false;  ///< false: no geotransform in the file (unit pixels assumed)
-
-    float at(int col, int row) const { return heights[std::size_t(row) * std::size_t(cols) + std::size_t(col)]; }
-    /// Centre of pixel (col, row) in the raster's coordinates.
-    double centre_x(int col) const { return x0 + (col + 0.5) * dx; }
-    double centre_y(int row) const { return y0 + (row + 0.5) * dy; }
-};
+/// The raster of a dem object (defined with the scene description, scene_description.hpp).
+using ararat::DemRaster;
 
 /// True when this build can read rasters through GDAL.
 bool gdal_available();

@@ -126,6 +126,12 @@ public:
     std::size_t size() const { return entries_.size(); }
     std::size_t bands() const { return n_bands_; }
     const Entry& entry(std::uint32_t m) const { return entries_[m]; }
+    /// The material map of material m (a matmap, or a bump over one), or nullptr.
+    const MaterialMap* material_map(std::uint32_t m) const {
+        if (m >= entries_.size()) return nullptr;
+        if (entries_[m].kind == MaterialKind::bump) m = entries_[m].count;
+        return m < entries_.size() && entries_[m].kind == MaterialKind::matmap ? &maps_[entries_[m].first] : nullptr;
+    }
     /// Marks material m as ground: light scattered once by it is single-uncollided.
     void set_ground(std::uint32_t m, bool ground) { entries_[m].ground = ground; }
     bool impulse() const { return impulse_; }

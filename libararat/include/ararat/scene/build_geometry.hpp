@@ -21,12 +21,19 @@
 ///   double before the conversion to Real, so UTM-sized coordinates keep millimetre leaves.
 /// - Infinite planes are kept out of the hierarchies; a plane inside a cloned group gives one
 ///   world plane per rendered instance.
+/// - A `dem` object becomes one height-field primitive (scene/dem.hpp, geometry/height_field.hpp)
+///   whose raster BuildSceneOptions::load_dem reads. A group transform that is not an
+///   axis-aligned scale (with a positive vertical one) plus a translation keeps it as an
+///   instance.
 /// Errors: ararat::GeometryError "file:line: message" (the line of the primitive's `!{` group
-/// box, or of the clone) for degenerate primitives after conversion, clone recursion, nesting
-/// deeper than kMaxInstanceDepth, and DEM primitives (not supported yet).
+/// box, or of the clone, or of the `dem` statement) for degenerate primitives after conversion,
+/// clone recursion, nesting deeper than kMaxInstanceDepth, and rasters that cannot be read or
+/// held (the reader's message after the `dem` line).
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -34,6 +41,7 @@
 #include "ararat/accel/executor.hpp"
 #include "ararat/core/error.hpp"
 #include "ararat/core/transform.hpp"
+#include "ararat/scene/dem.hpp"
 #include "ararat/scene/scene_description.hpp"
 #include "ararat/scene/traceable.hpp"
 
@@ -44,6 +52,12 @@ struct BuildSceneOptions {
     /// Prototype centres (and the scene offset) are rounded to this grid, metres; 0 turns
     /// re-centring off (traced coordinates = file coordinates).
     double recentre_grid_m = 1.0;
+    /// Reads the raster of a `dem` object (io::read_dem_raster; throws ararat::Error naming the
+    /// file). Scenes with `dem` objects need it.
+    std::function<DemRaster(const DemDesc&)> load_dem;
+    /// Optional check of a raster against what else the scene says of it (e.g. that a class
+    /// raster is on the DEM's grid); throws ararat::Error or std::exception with a message.
+    std::function<void(const DemDesc&, const DemRaster&)> check_dem;
 };
 
 namespace detail {
@@ -78,7 +92,10 @@ inline Vec3d transform_normal(const Transform& t, const Vec3d& n) { return t.app
 
 class GeometryPlanner {
 public:
-    explicit GeometryPlanner(const SceneDescription& d) : d_(d) {
+    /// dem_boxes: the box of each `dem` object in its group's frame (scene/dem.hpp), or empty
+    /// if the scene has none.
+    explicit GeometryPlanner(const SceneDescription& d, std::vector<Bbox3<double>> dem_boxes = {})
+        : d_(d), dem_boxes_(std::move(dem_boxes)) {
         const std::size_t ng = d.groups.size();
         groups_.resize(ng);
         auto index = [&](const auto& v, auto member) {
@@ -95,6 +112,7 @@ public:
         index(d.ellipsoids, &GroupPrims::ellipsoids);
         index(d.spheroids, &GroupPrims::spheroids);
         index(d.planes, &GroupPrims::planes);
+        index(d.dems, &GroupPrims::dems);
         for (std::uint32_t i = 0; i < d.clones.size(); ++i) {
             const auto& c = d.clones[i];
             if (c.group >= ng || c.target >= ng) throw GeometryError(where(c.loc), 0, "clone of an unknown group");
@@ -136,8 +154,9 @@ public:
     }
 
     const SceneDescription& d_;
+    std::vector<Bbox3<double>> dem_boxes_;
     struct GroupPrims {
-        std::vector<std::uint32_t> triangles, discs, spheres, cylinders, ellipsoids, spheroids, planes, clones;
+        std::vector<std::uint32_t> triangles, discs, spheres, cylinders, ellipsoids, spheroids, planes, dems, clones;
         bool cloned = false;
         Bbox3<double> local_box;
         bool has_round() const {
@@ -176,11 +195,14 @@ private:
             b.extend(c + abs(e.semi_axes));
         }
         for (auto i : gp.spheroids) { ball(v(d_.spheroids[i].base), d_.spheroids[i].radius); ball(v(d_.spheroids[i].tip), d_.spheroids[i].radius); }
+        for (auto i : gp.dems)
+            if (i < dem_boxes_.size()) b.extend(dem_boxes_[i]);
         return b;
     }
 
     bool representable(std::uint32_t g, const Transform& t) const {
         const auto& gp = groups_[g];
+        if (!gp.dems.empty() && !dem_representable(t)) return false;
         if (!gp.has_round()) return true;
         double s;
         if (!is_similarity(t, s)) return false;
@@ -260,14 +282,28 @@ private:
 template <class Exec = accel::SerialExecutor>
 SceneGeometry build_scene_geometry(const SceneDescription& d, const BuildSceneOptions& o = {},
                                    const Exec& exec = {}) {
-    if (!d.dems.empty()) {
-        const DemDesc& dem = d.dems[0];
-        const std::string file = dem.loc.file < d.files.size() ? d.files[dem.loc.file] : "<scene>";
-        throw GeometryError(file, int(dem.loc.line), "dem primitives are not supported yet");
-    }
     if (d.groups.empty()) return {};
+    // Step 0: the DEMs' rasters, placements and boxes (in their groups' frames).
+    std::vector<DemRaster> rasters(d.dems.size());
+    std::vector<DemPlacement> placements(d.dems.size());
+    std::vector<Bbox3<double>> dem_boxes(d.dems.size());
+    for (std::size_t i = 0; i < d.dems.size(); ++i) {
+        const DemDesc& dem = d.dems[i];
+        const std::string file = dem.loc.file < d.files.size() ? d.files[dem.loc.file] : "<scene>";
+        if (!o.load_dem)
+            throw GeometryError(file, int(dem.loc.line), "dem objects need a raster reader, and this program has none "
+                                                         "(build with the GDAL adapter)");
+        try {
+            rasters[i] = o.load_dem(dem);
+            if (o.check_dem) o.check_dem(dem, rasters[i]);
+        } catch (const std::exception& e) {
+            throw GeometryError(file, int(dem.loc.line), std::string("dem: ") + e.what());
+        }
+        placements[i] = place_dem(dem, rasters[i]);
+        dem_boxes[i] = dem_box(placements[i], rasters[i]);
+    }
     // Step 1: plan prototypes (which groups, flattened or instanced, with what transforms).
-    detail::GeometryPlanner pl(d);
+    detail::GeometryPlanner pl(d, dem_boxes);
     pl.plan();
     auto& plans = pl.plans_;
     // Step 2: centres (children first; the world's centre is the scene offset).
@@ -393,6 +429,14 @@ SceneGeometry build_scene_geometry(const SceneDescription& d, const BuildSceneOp
                 const Real r = Real(x.radius * s);
                 check("spheroid", i, Spheroid::invalid(b, tp, r));
                 ps.add(Spheroid{b, tp, r, x.tag.material});
+            }
+            for (auto i : gp.dems) {
+                const DemDesc& x = d.dems[i];
+                try {
+                    ps.add(make_height_field(rasters[i], placements[i], t, x.tag.material));
+                } catch (const std::invalid_argument& e) {
+                    pl.fail(x.loc, std::string("dem '") + x.filename + "': " + e.what());
+                }
             }
         }
         for (const auto& in : plan.instances) {

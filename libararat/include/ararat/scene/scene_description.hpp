@@ -10,6 +10,7 @@
 ///
 /// The type belongs to scene/ (namespace ararat), not to io/, so that scene/ depends only on
 /// the layers below it; io/scene_description.hpp gives the same types their io:: names.
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -48,14 +49,38 @@ struct EllipsoidDesc { std::uint32_t base; Vec3d semi_axes; PrimTag tag; };
 struct SpheroidDesc { std::uint32_t base, tip; double radius; PrimTag tag; };
 /// `plane n p`: normal-direction vertex n, point vertex p.
 struct PlaneDesc { std::uint32_t normal, point; PrimTag tag; };
-/// `dem -filename FILE [-extent ex ey] [-origin x y [z]] [-v s]`: delegated to the DEM reader.
+/// `dem -filename FILE [-extent ex ey] [-origin x y [z]] [-v s]`: a raster height field. The
+/// raster is read when the scene is built (io::read_dem_raster; placement: scene/dem.hpp).
 struct DemDesc {
     std::string filename;  ///< resolved path
     double extent_x = 0, extent_y = 0;  ///< 0: not given
     Vec3d origin{0, 0, 0};
+    bool origin_given = false;  ///< `-origin` was given
     double vertical_scale = 1.0;
     PrimTag tag;
     SourceLoc loc;
+};
+
+/// The heights of a DEM raster, as read (io::read_dem_raster; docs/terrain.md). The
+/// geotransform is GDAL's, corner-based: pixel (col, row) covers [x0 + col dx, x0 + (col + 1) dx]
+/// x [y0 + row dy, y0 + (row + 1) dy] (dy < 0 for a north-up raster), and its height is sampled
+/// at the pixel centre. For pixel-is-point rasters GDAL has already shifted the transform by
+/// half a pixel; it is never shifted again (area_or_point is only reported).
+struct DemRaster {
+    int cols = 0, rows = 0;
+    double x0 = 0, y0 = 0;   ///< outer corner of the first pixel (geotransform[0], [3])
+    double dx = 1, dy = -1;  ///< pixel size along x and y (geotransform[1], [5]; dy < 0 north-up)
+    std::vector<float> heights;  ///< row-major, first row first; NaN = nodata (value or mask)
+    std::string crs_wkt;         ///< the raster's coordinate reference system ("" if none)
+    std::string area_or_point = "Area";  ///< GDAL's AREA_OR_POINT ("Area" or "Point")
+    std::string driver;          ///< GDAL driver short name, or "HIPL"
+    std::size_t nodata_cells = 0;
+    bool georeferenced = false;  ///< false: no geotransform in the file (unit pixels assumed)
+
+    float at(int col, int row) const { return heights[std::size_t(row) * std::size_t(cols) + std::size_t(col)]; }
+    /// Centre of pixel (col, row) in the raster's coordinates.
+    double centre_x(int col) const { return x0 + (col + 0.5) * dx; }
+    double centre_y(int row) const { return y0 + (row + 0.5) * dy; }
 };
 
 /// A `!{ ... !}` box. Group 0 is the implicit root of the top file.

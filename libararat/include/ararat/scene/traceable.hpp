@@ -186,8 +186,16 @@ public:
         return s;
     }
 
-    /// Ground = an infinite plane (the integrator's `is_ground`).
-    bool is_ground(const TraceHit& hit) const { return hit.is_plane(); }
+    /// Ground (the integrator's `is_ground`) = an infinite plane or a height field (a DEM).
+    bool is_ground(const TraceHit& hit) const {
+        if (hit.is_plane()) return true;
+        if (!has_height_fields_) return false;
+        const Prototype& pr = protos_[hit.prototype];
+        return pr.packing != Prototype::Packing::triangles && pr.packing != Prototype::Packing::discs &&
+               pr.primitives.ref(hit.prim).type() == PrimType::height_field;
+    }
+    /// Whether any prototype holds a height field.
+    bool has_height_fields() const { return has_height_fields_; }
 
     /// Bounds of the finite geometry (everything but planes), traced coordinates.
     Bbox3<Real> bounds() const { return protos_.empty() ? Bbox3<Real>{} : protos_[root_].bounds; }
@@ -482,12 +490,7 @@ private:
         for (std::uint32_t item : leaf_items) {
             if (item < np) {
                 new_index[item] = std::uint32_t(ps.size());
-                const PrimRef r = pr.primitives.ref(item);
-                if (r.type() == PrimType::triangle)
-                    ps.add(pr.primitives.triangles()[r.index()], pr.primitives.triangle_normals(r.index()),
-                           pr.primitives.triangle_uv(r.index()));
-                else
-                    pr.primitives.visit(r, [&](const auto& prim) { ps.add(prim); });
+                ps.append(pr.primitives, pr.primitives.ref(item));
             } else {
                 new_index[item] = np + std::uint32_t(inst.size());
                 inst.push_back(pr.instances[item - np]);
@@ -498,12 +501,7 @@ private:
             if (new_index[i] != kNoPrimitive) continue;
             if (i < np) {
                 new_index[i] = std::uint32_t(ps.size());
-                const PrimRef r = pr.primitives.ref(i);
-                if (r.type() == PrimType::triangle)
-                    ps.add(pr.primitives.triangles()[r.index()], pr.primitives.triangle_normals(r.index()),
-                           pr.primitives.triangle_uv(r.index()));
-                else
-                    pr.primitives.visit(r, [&](const auto& prim) { ps.add(prim); });
+                ps.append(pr.primitives, pr.primitives.ref(i));
             } else {
                 inst.push_back(pr.instances[i - np]);
             }
@@ -517,6 +515,7 @@ private:
     std::vector<Plane> planes_;
     std::uint32_t root_ = 0;
     Vec3d offset_{0, 0, 0};
+    bool has_height_fields_ = false;
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -537,6 +536,7 @@ SceneGeometry SceneGeometry::assemble(std::vector<PrototypeParts> parts, std::ve
         Prototype& pr = g.protos_[k];
         pr.primitives = std::move(parts[k].primitives);
         pr.rendered_primitives = pr.primitives.size();
+        if (pr.primitives.count(PrimType::height_field)) g.has_height_fields_ = true;
         auto& bx = boxes[k];
         bx.resize(pr.primitives.size() + parts[k].instances.size());
         exec.parallel_for(pr.primitives.size(), [&](std::size_t b, std::size_t e) {
