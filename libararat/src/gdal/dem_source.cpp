@@ -4,28 +4,18 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
-#include <mutex>
 #include <string>
 
 #include "ararat/core/error.hpp"
 #include "ararat/image/hipl.hpp"
 #include "ararat/io/dem_source.hpp"
+#include "gdal_util.hpp"
 
 namespace ararat::io {
 namespace {
 
-void register_once() {
-    static std::once_flag once;
-    std::call_once(once, [] {
-        GDALAllRegister();
-        CPLSetErrorHandler(CPLQuietErrorHandler);  // errors are reported as IoError below
-    });
-}
-
-std::string gdal_message() {
-    const char* m = CPLGetLastErrorMsg();
-    return m && *m ? std::string(": ") + m : std::string();
-}
+using gdal_util::register_once;
+std::string gdal_message() { return gdal_util::last_message(); }
 
 /// NaN for nodata, non-finite values and masked pixels; counts them.
 void finish(DemRaster& r, const std::string& path) {
