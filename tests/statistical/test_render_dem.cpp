@@ -19,6 +19,7 @@
 #include "ararat/core/rng.hpp"
 #include "ararat/core/vec.hpp"
 #include "ararat/image/hipl.hpp"
+#include "ararat/io/geotiff.hpp"
 #include "ararat/io/job.hpp"
 #include "ararat/io/results.hpp"
 #include "catch.hpp"
@@ -369,4 +370,39 @@ TEST_CASE("dem: bad rasters and periodic DEMs that do not tile are refused with 
     m = error_of("usemtl soil\ndem -filename rot.vrt\n");
     CHECK(m.find("scene.obj:2: dem: ") != std::string::npos);
     CHECK(m.find("rotated") != std::string::npos);
+}
+
+TEST_CASE("dem: BRF maps over a georeferenced DEM are GeoTIFFs in its CRS, on the target rectangle",
+          "[render][dem]") {
+    Scratch s;
+    s.write("m.matlib", "srm soil 0.25\n");
+    // a flat 21 x 11 DEM of 25 m pixels in UTM zone 31N, written as a GeoTIFF
+    io::GeoRaster dem;
+    dem.cols = 21;
+    dem.rows = 11;
+    dem.band_names = {"height"};
+    dem.data.assign(21 * 11, 1200.0f);
+    dem.geotransform = {500000, 25, 0, 4600000, 0, -25};
+    dem.crs_wkt = io::crs_wkt_from_epsg(32631);
+    io::write_geotiff((s.dir / "dem.tif").string(), dem);
+    s.write("scene.obj", "usemtl soil\ndem -filename dem.tif\n");
+    // 8 x 4 cells of 50 m inside the surface (pixel centres 500012.5 .. 500512.5, 4599737.5 .. 4599987.5)
+    const auto r = s.run(kJob, {target(500050, 4599750, 500450, 4599950), "sensor.pixels=[8, 4]",
+                                "sensor.view_zenith_deg=[0, 30]", "sensor.view_azimuth_deg=[20]",
+                                "output.image=\"out/brf.tif\"", "sampling.rays_per_view=4000"});
+    REQUIRE(r.views.size() == 2);
+    for (const auto& v : r.views) {
+        INFO(v.image);
+        const io::GeoRaster g = io::read_geo_raster((s.dir / v.image).string());
+        CHECK(g.cols == 8);
+        CHECK(g.rows == 4);
+        CHECK(g.geotransform == std::array<double, 6>{500050, 50, 0, 4599950, 0, -50});
+        CHECK(g.crs_wkt.find("UTM zone 31N") != std::string::npos);
+        REQUIRE(g.band_names == std::vector<std::string>{r.band_names[0], r.band_names[0] + ".stderr"});
+        for (int row = 0; row < 4; ++row)
+            for (int col = 0; col < 8; ++col) {
+                CHECK(g.at(0, col, row) == Approx(0.25).epsilon(1e-5));  // flat Lambertian: exact in every cell
+                CHECK(g.at(1, col, row) == Approx(0.0).margin(1e-6));
+            }
+    }
 }

@@ -3,7 +3,7 @@
 // height is the script's formula evaluated here independently (to 1 mm; float32 resolution at
 // these heights is 0.06-0.12 mm; on the development machine they agree bit for bit), the
 // nodata lake is where the formula puts it, the GeoTIFF tags are the documented ones, and the
-// bundled examples/valley/valley.tif is a fresh run byte for byte. The script runs with
+// bundled data/examples/valley/valley.tif is a fresh run byte for byte. The script runs with
 // python3 from PATH.
 #include <sys/wait.h>
 
@@ -31,7 +31,7 @@ namespace fs = std::filesystem;
 namespace {
 
 const std::string kScript = std::string(ARARAT_SOURCE_DIR) + "/scripts/make_valley_dem";
-const std::string kExample = std::string(ARARAT_SOURCE_DIR) + "/examples/valley/valley.tif";
+const std::string kExample = std::string(ARARAT_SOURCE_DIR) + "/data/examples/valley/valley.tif";
 
 /// 'p', for the shell.
 std::string q(const std::string& p) {
@@ -213,7 +213,7 @@ TEST_CASE("Valley DEM script: other options, a nodata lake", "[gdal]") {
     CHECK_FALSE(fs::exists(t / "bad.tif"));
 }
 
-TEST_CASE("Valley DEM script: examples/valley/valley.tif is a fresh default run, byte for byte", "[gdal]") {
+TEST_CASE("Valley DEM script: data/examples/valley/valley.tif is a fresh default run, byte for byte", "[gdal]") {
     TempDir t;
     std::string log;
     REQUIRE(run_script(t, q(t / "v.tif"), log) == 0);

@@ -18,6 +18,9 @@
 #include "ararat/integrator/periodic.hpp"
 #include "ararat/integrator/render.hpp"
 #include "ararat/io/dem_source.hpp"
+#if ARARAT_HAVE_GDAL
+#include "ararat/io/geotiff.hpp"
+#endif
 #include "ararat/io/results.hpp"
 #include "ararat/io/scene_reader.hpp"
 #include "ararat/scene/build_materials.hpp"
@@ -241,6 +244,40 @@ std::string host_name() {
     return buf;
 }
 
+#if ARARAT_HAVE_GDAL
+/// View v's BRF map (docs/job.md, "BRF maps") as a GeoTIFF: bands then their standard errors,
+/// pixel (col, row) the cell of the target rectangle `tg` (world coordinates) with row 0 at
+/// its north edge, the CRS `crs` ("" for none).
+void write_brf_geotiff(const std::string& path, const RunResult& res, std::size_t v, const std::array<double, 4>& tg,
+                       const std::string& crs) {
+    GeoRaster g;
+    g.cols = res.image_width;
+    g.rows = res.image_height;
+    const std::size_t nb = res.band_names.size(), np = std::size_t(g.cols) * std::size_t(g.rows);
+    for (const auto& n : res.band_names) g.band_names.push_back(n);
+    for (const auto& n : res.band_names) g.band_names.push_back(n + ".stderr");
+    g.data.resize(2 * nb * np);
+    const auto& img = res.view_images[v];
+    for (std::size_t p = 0; p < np; ++p)
+        for (std::size_t b = 0; b < nb; ++b) {
+            g.data[b * np + p] = img.radiance[p * nb + b];
+            g.data[(nb + b) * np + p] = img.stderr[p * nb + b];
+        }
+    g.geotransform = {tg[0], (tg[2] - tg[0]) / g.cols, 0, tg[3], 0, -(tg[3] - tg[1]) / g.rows};
+    g.crs_wkt = crs;
+    char view[64];
+    std::snprintf(view, sizeof view, "%.17g %.17g", res.views[v].zenith_deg, res.views[v].azimuth_deg);
+    g.metadata = {{"quantity", res.quantity},
+                  {"view_zenith_azimuth_deg", view},
+                  {"software", "ararat " + res.provenance.version},
+                  {"commit", res.provenance.commit},
+                  {"date_utc", res.provenance.date_utc}};
+    const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+    if (!parent.empty()) std::filesystem::create_directories(parent);  // as for output.json
+    write_geotiff(path, g);
+}
+#endif
+
 std::string fmt_rect(const std::array<double, 4>& r) {
     char buf[160];
     std::snprintf(buf, sizeof buf, "[%g, %g, %g, %g]", r[0], r[1], r[2], r[3]);
@@ -318,7 +355,9 @@ RunResult run_job(const JobSpec& job, const RunOptions& opt) {
 #if ARARAT_HAVE_GDAL
     bo.load_dem = [](const DemDesc& dem) { return read_dem_raster(dem.filename); };
 #endif
+    std::string dem_crs;  // the CRS of the first georeferenced DEM: the BRF maps' (GeoTIFF)
     bo.check_dem = [&](const DemDesc& dem, const DemRaster& r) {
+        if (dem_crs.empty() && r.georeferenced) dem_crs = r.crs_wkt;
         // a class raster (a material map on the DEM) must be on the DEM's grid, texel per sample
         if (const MaterialMap* cm = mats.material_map(dem.tag.material))
             if (cm->cols != r.cols || cm->rows != r.rows)
@@ -490,12 +529,22 @@ RunResult run_job(const JobSpec& job, const RunOptions& opt) {
             res.views.front().image = job.output.image;
         } else {
             const std::filesystem::path base(job.output.image);
+            std::string ext = base.extension().string();
+            for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
             for (std::size_t v = 0; v < res.views.size(); ++v) {
                 char tag[64];
                 std::snprintf(tag, sizeof tag, "_vza%g_vaa%g", res.views[v].zenith_deg, res.views[v].azimuth_deg);
                 std::string name = base.stem().string();
                 name.append(tag).append(base.extension().string());
                 const std::string path = (base.parent_path() / name).string();
+#if ARARAT_HAVE_GDAL
+                if (ext == ".tif" || ext == ".tiff") {
+                    // a GeoTIFF on the target rectangle: north up, the DEM's CRS if it has one
+                    write_brf_geotiff(path, res, v, tg, dem_crs);
+                    res.views[v].image = path;
+                    continue;
+                }
+#endif
                 write(path, res.view_images[v].radiance, res.view_images[v].stderr);
                 res.views[v].image = path;
             }
