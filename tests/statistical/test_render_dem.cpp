@@ -12,6 +12,7 @@
 #include <functional>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "ararat/core/error.hpp"
@@ -167,6 +168,41 @@ TEST_CASE("dem: nodata holes let rays through to the plane below, in proportion 
     CHECK(v.brf.stderr[0] > 0);
     CHECK(std::abs(v.brf.value[0] - expect) < 4 * v.brf.stderr[0]);
     CHECK(std::abs(v.brf.value[0] - 0.2) > 20 * v.brf.stderr[0]);  // the holes are seen
+    // `-fill 1`: nodata becomes height 1, the same as the rest: a flat top, BRF 0.2 exactly
+    s.write("scene.obj", "v 0 0 1\nv 0 0 0\nusemtl below\nplane -2 -1\nusemtl top\ndem -filename holes.asc -fill 1\n");
+    const auto filled = s.run(kJob, {target(-20, -20, 20, 20), "sun.zenith_deg=0", "sensor.view_zenith_deg=[0]",
+                                     "sensor.view_azimuth_deg=[0]"});
+    CHECK(filled.views[0].brf.value[0] == Approx(0.2).epsilon(1e-5));
+}
+
+TEST_CASE("dem: inside groups and clones (translated, and rotated as an instance) a tilted DEM keeps its physics",
+          "[render][dem]") {
+    Scratch s;
+    s.write("m.matlib", "srm soil 0.4\n");
+    const double a = 0.25;  // z = a x
+    const Grid g{21, 21, -10.5, -10.5, 1.0};
+    s.write("tilt.asc", asc(g, [&](double x, double) { return 5 + a * x; }));
+    // the DEM defined once; a clone moved 100 m east, and one rotated 90 degrees about z
+    // (instanced: a height field cannot absorb a rotation) 100 m north
+    s.write("scene.obj", "!{\n#define\ng tilted\nusemtl soil\ndem -filename tilt.asc\n!}\n"
+                         "clone 100 0 0 tilted\nclone 0 100 0 Rz 90 tilted\n");
+    const Vec3d sun = direction_from_angles(radians(35.0), radians(20.0));
+    const std::vector<std::string> views{"sensor.view_zenith_deg=[0, 20]", "sensor.view_azimuth_deg=[20, 200]"};
+    auto run = [&](double x0, double y0) {
+        auto e = views;
+        e.push_back(target(x0 - 5, y0 - 5, x0 + 5, y0 + 5));
+        return s.run(kJob, e);
+    };
+    const Vec3d n_east = normalize(Vec3d{-a, 0, 1});
+    const Vec3d n_rot = normalize(Vec3d{0, -a, 1});  // Rz 90 maps x to y
+    for (const auto& [x0, y0, n] : {std::tuple{100.0, 0.0, n_east}, std::tuple{0.0, 100.0, n_rot}}) {
+        const auto r = run(x0, y0);
+        const double expect = 0.4 * dot(n, sun) / std::cos(radians(35.0));
+        for (const auto& v : r.views) {
+            INFO("clone at " << x0 << ", " << y0 << " view " << v.zenith_deg << "/" << v.azimuth_deg << " expected " << expect);
+            CHECK(v.brf.value[0] == Approx(expect).epsilon(1e-5));
+        }
+    }
 }
 
 TEST_CASE("dem: a ridge's cast shadow and self-shadow match the geometric construction", "[render][dem]") {

@@ -49,6 +49,8 @@ TEST_CASE("reader errors: wrong arity", "[reader][errors]") {
     require_parse_error(V3 + "usemtl\n", 4, "missing material name");
     require_parse_error("#include\n", 1, "missing file name");
     require_parse_error(V3 + "dem -extent 1 1\n", 4, "needs -filename");
+    require_parse_error(V3 + "dem -filename x.tif -fill\n", 4, "fill height");
+    require_parse_error(V3 + "dem -fill 1 -fill 2 -filename x.tif\n", 4, "dem option '-fill' given twice");
 }
 
 TEST_CASE("reader errors: non-numeric and non-finite values", "[reader][errors]") {

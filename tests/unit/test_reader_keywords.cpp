@@ -349,7 +349,7 @@ TEST_CASE("reader: quadric and other primitives", "[reader][primitives]") {
                   "spheroid 1 2 0.25\n"
                   "plane -1 -2\n"
                   "dem -filename terrain.hips -extent 100 200 -origin 1 2 3 -v 2.5\n"
-                  "dem -origin 5 6 -filename terrain.hips\n");
+                  "dem -origin 5 6 -filename terrain.hips -fill -2.5\n");
     const auto d = read_scene(obj);
     REQUIRE(d.spheres.size() == 1);
     CHECK(d.spheres[0].centre == 0);
@@ -378,7 +378,11 @@ TEST_CASE("reader: quadric and other primitives", "[reader][primitives]") {
     CHECK(d.dems[0].vertical_scale == 2.5);
     CHECK(d.dems[0].loc.line == 11);
     CHECK(d.dems[1].origin == Vec3d{5, 6, 0});
+    CHECK(d.dems[0].origin_given);
+    CHECK(d.dems[1].origin_given);
     CHECK(d.dems[1].extent_x == 0);
+    CHECK(std::isnan(d.dems[0].fill));  // nodata: holes
+    CHECK(d.dems[1].fill == -2.5);
 }
 
 TEST_CASE("reader: !n and !local per-vertex data", "[reader]") {

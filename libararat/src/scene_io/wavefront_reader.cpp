@@ -64,7 +64,7 @@ constexpr const char* kTransformOps[] = {"scale",
                                          "rotate_about_y_axis_fix_point",
                                          "rotate_about_z_axis_fix_point",
                                          "rotate_about_arbitrary_axis"};
-constexpr const char* kDemOptions[] = {"-filename", "-extent", "-origin", "-v"};
+constexpr const char* kDemOptions[] = {"-filename", "-extent", "-origin", "-v", "-fill"};
 constexpr std::size_t kMaxIncludeDepth = 64;
 
 /// One file being read (the top object file or an #include).
@@ -682,9 +682,9 @@ private:
     }
 
     void dem(FileCtx& c, Tokens& tk) {
-        const char* syn = "dem -filename FILE [-extent ex ey] [-origin x y [z]] [-v s]";
+        const char* syn = "dem -filename FILE [-extent ex ey] [-origin x y [z]] [-v s] [-fill h]";
         DemDesc dm;
-        bool have_file = false, have_extent = false, have_origin = false, have_v = false;
+        bool have_file = false, have_extent = false, have_origin = false, have_v = false, have_fill = false;
         std::string_view t;
         auto once = [&](bool& flag, std::string_view opt) {
             if (flag) fail(c, "dem option '" + std::string(opt) + "' given twice");
@@ -716,6 +716,10 @@ private:
                 once(have_v, t);
                 dm.vertical_scale = number(c, tk, "vertical scale", syn);
                 if (dm.vertical_scale == 0) fail(c, "dem vertical scale must not be 0");
+            } else if (t == "-fill") {
+                once(have_fill, t);
+                dm.fill = number(c, tk, "fill height", syn);
+                if (!std::isfinite(dm.fill)) fail(c, "dem fill height must be finite");
             } else {
                 fail(c, "unknown dem option " + show(t) + " (syntax: " + syn + ")" +
                             did_you_mean(t, kDemOptions));

@@ -296,6 +296,9 @@ SceneGeometry build_scene_geometry(const SceneDescription& d, const BuildSceneOp
         try {
             rasters[i] = o.load_dem(dem);
             if (o.check_dem) o.check_dem(dem, rasters[i]);
+            if (!std::isnan(dem.fill))  // `-fill h`: nodata becomes height h instead of a hole
+                for (float& h : rasters[i].heights)
+                    if (std::isnan(h)) h = float(dem.fill);
         } catch (const std::exception& e) {
             throw GeometryError(file, int(dem.loc.line), std::string("dem: ") + e.what());
         }

@@ -49,7 +49,7 @@ struct EllipsoidDesc { std::uint32_t base; Vec3d semi_axes; PrimTag tag; };
 struct SpheroidDesc { std::uint32_t base, tip; double radius; PrimTag tag; };
 /// `plane n p`: normal-direction vertex n, point vertex p.
 struct PlaneDesc { std::uint32_t normal, point; PrimTag tag; };
-/// `dem -filename FILE [-extent ex ey] [-origin x y [z]] [-v s]`: a raster height field. The
+/// `dem -filename FILE [-extent ex ey] [-origin x y [z]] [-v s] [-fill h]`: a raster height field. The
 /// raster is read when the scene is built (io::read_dem_raster; placement: scene/dem.hpp).
 struct DemDesc {
     std::string filename;  ///< resolved path
@@ -57,6 +57,9 @@ struct DemDesc {
     Vec3d origin{0, 0, 0};
     bool origin_given = false;  ///< `-origin` was given
     double vertical_scale = 1.0;
+    /// `-fill h`: nodata samples take the height h (raster units, before -v); NaN (the
+    /// default): nodata cells are holes that rays pass through.
+    double fill = std::numeric_limits<double>::quiet_NaN();
     PrimTag tag;
     SourceLoc loc;
 };
