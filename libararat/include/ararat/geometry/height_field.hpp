@@ -344,7 +344,7 @@ private:
 
     /// Where block (bi, bj) of level l >= 1 keeps its [min, max]: the four blocks that share a
     /// parent are stored together (8 floats, 32 bytes), (0,0) (1,0) (0,1) (1,1).
-    static std::size_t mm_index(const Level& l, std::size_t bi, std::size_t bj) {
+    [[gnu::always_inline]] static std::size_t mm_index(const Level& l, std::size_t bi, std::size_t bj) {
         return l.offset + (((bj >> 1) * l.qw + (bi >> 1)) << 3) + (((bj & 1) << 1 | (bi & 1)) << 1);
     }
 
@@ -488,7 +488,7 @@ private:
         int first;
         double t_mid;
     };
-    static Split split(const RayAxis& ax, double p0, double pm, double p1, bool two, double pad) {
+    [[gnu::always_inline]] static Split split(const RayAxis& ax, double p0, double pm, double p1, bool two, double pad) {
         constexpr double inf = kInf<double>;
         Split r;
         if (ax.mode == 0) {  // parallel: the halves that hold the origin
