@@ -442,3 +442,60 @@ TEST_CASE("dem: BRF maps over a georeferenced DEM are GeoTIFFs in its CRS, on th
             }
     }
 }
+
+TEST_CASE("dem: a reflectance raster (srmmap) gives each pixel its own reflectance, interpolated between bands",
+          "[render][dem]") {
+    Scratch s;
+    const int nx = 12, ny = 7;
+    const Grid g{nx, ny, 0.0, 0.0, 1.0};  // pixel (i, j) centre (i + 0.5, 6.5 - j)
+    s.write("flat.asc", asc(g, [](double, double) { return 3.0; }));
+    auto rho = [](int band, int i, int j) { return band == 0 ? 0.05 + 0.01 * i + 0.02 * j : 0.3 + 0.02 * i + 0.01 * j; };
+    io::GeoRaster im;
+    im.cols = nx;
+    im.rows = ny;
+    im.band_names = {"650nm", "860nm"};
+    for (int b = 0; b < 2; ++b)
+        for (int j = 0; j < ny; ++j)
+            for (int i = 0; i < nx; ++i) im.data.push_back(float(rho(b, i, j)));
+    io::write_geotiff((s.dir / "rho.tif").string(), im);
+    s.write("m.matlib", "srmmap land rho.tif\n");
+    s.write("scene.obj", "usemtl land\ndem -filename flat.asc\n");
+    // the interior pixels 1 .. 10 x 1 .. 5 as BRF-map cells, one per texel
+    const auto r = s.run(kJob, {target(1, 1, 11, 6), "sensor.pixels=[10, 5]", "spectral.bands_nm=[650, 755, 860]",
+                                "sensor.view_zenith_deg=[0, 30]", "sensor.view_azimuth_deg=[20]",
+                                "sampling.rays_per_view=20000", "output.image=\"out/brf.tif\""});
+    REQUIRE(r.views.size() == 2);
+    for (const auto& v : r.views) {
+        const io::GeoRaster m = io::read_geo_raster((s.dir / v.image).string());
+        REQUIRE(m.cols == 10);
+        REQUIRE(m.rows == 5);
+        for (int row = 0; row < 5; ++row)
+            for (int col = 0; col < 10; ++col) {
+                const int i = col + 1, j = row + 1;
+                INFO(v.image << " cell " << col << ", " << row);
+                CHECK(m.at(0, col, row) == Approx(rho(0, i, j)).epsilon(1e-5));
+                CHECK(m.at(1, col, row) == Approx(0.5 * (rho(0, i, j) + rho(1, i, j))).epsilon(1e-5));  // 755 nm
+                CHECK(m.at(2, col, row) == Approx(rho(1, i, j)).epsilon(1e-5));
+            }
+    }
+    // a reflectance raster on another grid, or out of [0, 1], is refused before tracing
+    s.write("m.matlib", "srmmap land rho.tif nm=650,860\n");
+    im.data[5] = 1.5f;
+    io::write_geotiff((s.dir / "rho.tif").string(), im);
+    try {
+        s.run(kJob);
+        FAIL("expected an error");
+    } catch (const ararat::Error& e) {
+        const std::string msg = e.what();
+        INFO(msg);
+        CHECK(msg.find("m.matlib:1") != std::string::npos);
+        CHECK(msg.find("reflectance 1.5 at row 1, column 6, 650 nm is not in [0, 1]") != std::string::npos);
+    }
+    s.write("m.matlib", "srmmap land rho.tif nm=650\n");
+    try {
+        s.run(kJob);
+        FAIL("expected an error");
+    } catch (const ararat::Error& e) {
+        CHECK(std::string(e.what()).find("nm= lists 1 wavelengths but the image has 2 channels") != std::string::npos);
+    }
+}

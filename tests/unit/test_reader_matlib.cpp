@@ -98,7 +98,9 @@ TEST_CASE("matlib: transparent, mix, rpv (both forms), vpd, bump", "[matlib]") {
                   "rpv modern2 theta=-0.1 rhoc=0.05 k=1.2 rho0=0.02\n"
                   "vpd canopy omega=0.9 theta=-0.1 lad=1.5 radius=0.05 chi=0.3\n"
                   "bump rough bumps.tif u\n"
-                  "bump rough2 bumps.tif\n");
+                  "bump rough2 bumps.tif\n"
+                  "srmmap land bumps.tif nm=650,860.5\n"
+                  "srmmap named bumps.tif\n");
     SceneDescription d;
     read_material_library(lib, d);
     CHECK(mat(d, "hole").kind == MaterialDesc::Kind::transparent);
@@ -131,6 +133,27 @@ TEST_CASE("matlib: transparent, mix, rpv (both forms), vpd, bump", "[matlib]") {
     CHECK(b.bump_mode == "u");
     CHECK(b.image == (dir.path / "bumps.tif").string());
     CHECK(mat(d, "rough2").bump_mode == "uv");
+    const auto& r = mat(d, "land");
+    CHECK(r.kind == MaterialDesc::Kind::reflectance_map);
+    CHECK(r.image == (dir.path / "bumps.tif").string());
+    CHECK(r.map_wavelengths == std::vector<double>{650, 860.5});
+    CHECK(mat(d, "named").map_wavelengths.empty());  // from the channel names when read
+    for (const auto& [line, msg] : std::vector<std::pair<std::string, std::string>>{
+             {"srmmap x bumps.tif nm=860,650\n", "wavelengths must increase"},
+             {"srmmap x bumps.tif nm=650,abc\n", "positive wavelengths"},
+             {"srmmap x bumps.tif bands=650\n", "unknown srmmap parameter"},
+             {"srmmap x\n", "reflectance image"}}) {
+        const std::string bad = dir.write("bad.matlib", line);
+        SceneDescription e;
+        try {
+            read_material_library(bad, e);
+            FAIL("expected an error for " << line);
+        } catch (const ararat::Error& err) {
+            INFO(err.what());
+            CHECK(std::string(err.what()).find("bad.matlib:1") != std::string::npos);
+            CHECK(std::string(err.what()).find(msg) != std::string::npos);
+        }
+    }
 }
 
 TEST_CASE("matlib: matmap reads the .matmap file (the real leaf.matmap)", "[matlib]") {

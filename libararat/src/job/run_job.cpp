@@ -62,6 +62,37 @@ DnImage load_dn_image(const std::string& path) {
 #endif
 }
 
+/// Every channel of an image as floats (reflectance maps): GeoTIFFs through GDAL (band
+/// descriptions as channel names), other formats through OpenImageIO or the HIPL reader.
+FloatImage load_float_image(const std::string& path) {
+    FloatImage out;
+    std::string ext = std::filesystem::path(path).extension().string();
+    for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+#if ARARAT_HAVE_GDAL
+    if (ext == ".tif" || ext == ".tiff") {
+        GeoRaster g = read_geo_raster(path);
+        out.cols = g.cols;
+        out.rows = g.rows;
+        out.channels = std::move(g.band_names);
+        out.values = std::move(g.data);
+        return out;
+    }
+#endif
+#if ARARAT_HAVE_IMAGE
+    const image::ImageData im = image::read_image(path, 0, image::PixelValues::raw);
+    out.cols = im.width;
+    out.rows = im.height;
+    out.channels = im.channels;
+    const std::size_t nc = im.channels.size(), np = std::size_t(im.width) * std::size_t(im.height);
+    out.values.resize(nc * np);
+    for (std::size_t p = 0; p < np; ++p)
+        for (std::size_t c = 0; c < nc; ++c) out.values[c * np + p] = im.pixels[p * nc + c];
+    return out;
+#else
+    throw IoError(path, 0, "this build has no OpenImageIO to read images (build with ARARAT_WITH_HEAVY)");
+#endif
+}
+
 Estimate estimate(const TallyStats& s, const RunningStat& (TallyStats::*f)(std::size_t) const) {
     Estimate e;
     for (std::size_t b = 0; b < s.bands(); ++b) {
@@ -344,6 +375,7 @@ RunResult run_job(const JobSpec& job, const RunOptions& opt) {
     mopt.ground_materials = job.scene.ground_materials;
     mopt.job_source = job.source;
     mopt.load_dn_image = load_dn_image;
+    mopt.load_image = load_float_image;
     const MaterialTable mats = build_materials(d, used, bands, mopt, res.warnings);
     std::optional<tbb::global_control> limit;
     const int threads = opt.dump_rays_dir.empty() ? opt.threads : 1;
@@ -359,12 +391,12 @@ RunResult run_job(const JobSpec& job, const RunOptions& opt) {
     bo.check_dem = [&](const DemDesc& dem, const DemRaster& r) {
         if (dem_crs.empty() && r.georeferenced) dem_crs = r.crs_wkt;
         // a class raster (a material map on the DEM) must be on the DEM's grid, texel per sample
-        if (const MaterialMap* cm = mats.material_map(dem.tag.material))
-            if (cm->cols != r.cols || cm->rows != r.rows)
-                throw JobError(dem.filename, 0, "the DEM has " + std::to_string(r.cols) + " x " + std::to_string(r.rows) +
-                                                    " samples but its material map '" + mats.entry(dem.tag.material).name +
-                                                    "' has " + std::to_string(cm->cols) + " x " + std::to_string(cm->rows) +
-                                                    " texels: a class raster must be on the DEM's grid");
+        // (and so must a reflectance raster)
+        if (const auto [cols, rows] = mats.texel_grid(dem.tag.material); cols > 0 && (cols != r.cols || rows != r.rows))
+            throw JobError(dem.filename, 0, "the DEM has " + std::to_string(r.cols) + " x " + std::to_string(r.rows) +
+                                                " samples but its material map '" + mats.entry(dem.tag.material).name +
+                                                "' has " + std::to_string(cols) + " x " + std::to_string(rows) +
+                                                " texels: a class or reflectance raster must be on the DEM's grid");
     };
     const SceneAdapter geom(d, bo);
     res.stats.build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tb).count();

@@ -20,7 +20,7 @@ namespace detail {
 namespace {
 
 constexpr const char* kMatlibKeywords[] = {"srm", "transparent", "mix",  "rpv",   "vpd",
-                                           "matmap", "bump",     "ground", "newmtl"};
+                                           "matmap", "bump",     "ground", "newmtl", "srmmap"};
 constexpr const char* kMtlIgnored[] = {
     "Ka",       "Ks",    "Ke",     "Ns",     "Ni",     "d",         "Tr",
     "Tf",       "illum", "map_Ka", "map_Kd", "map_Ks", "map_Ns",    "map_d",
@@ -214,6 +214,7 @@ private:
         if (kw == "rpv") return rpv(tk);
         if (kw == "vpd") return vpd(tk);
         if (kw == "matmap") return matmap(tk);
+        if (kw == "srmmap" && !mtl_mode_) return srmmap(tk);
         if (kw == "bump") {
             if (mtl_mode_) return mtl_ignored(kw);
             return bump(tk);
@@ -528,6 +529,41 @@ private:
         m->bump_mode = mode;
         if (base != kNone) m->components = {base};
         m->bump_height = height;
+    }
+
+    /// `srmmap NAME IMAGE [nm=W1,W2,...]`: a Lambertian reflector whose reflectance is read per
+    /// texel from the image's channels, one per wavelength (nm=, in channel order, ascending;
+    /// without it the channels' names "650nm" ... or, for one channel, every wavelength).
+    void srmmap(Tokens& tk) {
+        const char* syn = "srmmap NAME IMAGE [nm=W1,W2,...]";
+        const std::string_view name = need(tk, "material name (syntax: srmmap NAME IMAGE [nm=W1,W2,...])");
+        const std::string_view img = need(tk, "reflectance image (syntax: srmmap NAME IMAGE [nm=W1,W2,...])");
+        std::vector<double> nm;
+        std::string_view t;
+        while (tk.next(t)) {
+            const std::size_t eq = t.find('=');
+            const std::string_view key = eq == std::string_view::npos ? t : t.substr(0, eq);
+            if (key != "nm" || eq == std::string_view::npos)
+                fail("unknown srmmap parameter " + show(t) + " (syntax: " + syn + ")");
+            if (!nm.empty()) fail("srmmap parameter 'nm' given twice");
+            std::string_view list = t.substr(eq + 1);
+            while (!list.empty()) {
+                const std::size_t comma = list.find(',');
+                const std::string_view item = list.substr(0, comma);
+                double w = 0;
+                if (!parse_double(item, w) || !(w > 0) || !std::isfinite(w))
+                    fail("srmmap nm= needs positive wavelengths in nm separated by commas, got " + show(item));
+                if (!nm.empty() && !(w > nm.back())) fail("srmmap nm= wavelengths must increase, got " + show(item));
+                nm.push_back(w);
+                list = comma == std::string_view::npos ? std::string_view{} : list.substr(comma + 1);
+            }
+            if (nm.empty()) fail("srmmap nm= needs at least one wavelength");
+        }
+        const std::string image = resolve(img);
+        MaterialDesc* m = define(name, MaterialDesc::Kind::reflectance_map);
+        if (!m) return;
+        m->image = image;
+        m->map_wavelengths = std::move(nm);
     }
 
     // --- Wavefront MTL (plain OBJ) ---

@@ -477,6 +477,8 @@ const char* material_kind_name(MaterialDesc::Kind k) {
             return "matmap";
         case MaterialDesc::Kind::bump:
             return "bump";
+        case MaterialDesc::Kind::reflectance_map:
+            return "srmmap";
     }
     return "?";
 }

@@ -101,7 +101,7 @@ private:
             const bool ground = g_.is_ground(hit) || m_.entry(sr.material).ground || m_.entry(mat).ground;
             // 2. Orient: the normals on the side the ray came from (Lewis & Muller 1992, eq. 8).
             const Vec3r ns = m_.any_bumps() ? m_.shading_normal(sr.material, sr.ns, sr.uv, sr.dpdu, sr.dpdv) : sr.ns;
-            const Shading sh = Shading::make(-ray.dir, sr.ng, ns);
+            const Shading sh = Shading::make(-ray.dir, sr.ng, ns, sr.uv);
 
             // 3. Next-event estimation: the sun, and a tabulated sky (MIS with BSDF sampling).
             for (int j = 0; j < lights_.strategies(); ++j) {

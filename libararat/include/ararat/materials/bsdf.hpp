@@ -31,11 +31,13 @@ struct Shading {
     Vec3r wo;           ///< towards the viewer
     Vec3r ng;           ///< unit geometric normal on wo's side
     Frame<Real> frame;  ///< shading frame; frame.n is the shading normal on wo's side
+    Vec2r uv{};         ///< surface coordinates (for models that vary over the surface)
 
     /// ng, ns: the surface's geometric and shading normals (either orientation).
-    static Shading make(const Vec3r& wo, const Vec3r& ng, const Vec3r& ns) {
+    static Shading make(const Vec3r& wo, const Vec3r& ng, const Vec3r& ns, const Vec2r& uv = {}) {
         Shading s;
         s.wo = wo;
+        s.uv = uv;
         s.ng = dot(wo, ng) >= Real(0) ? ng : -ng;
         s.frame = Frame<Real>::from_normal(dot(ns, s.ng) >= Real(0) ? ns : -ns);
         return s;

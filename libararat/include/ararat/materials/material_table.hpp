@@ -20,7 +20,9 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <string>
 #include <utility>
 #include <vector>
@@ -36,7 +38,7 @@
 
 namespace ararat {
 
-enum class MaterialKind : std::uint8_t { lambertian, rpv, vpd, transparent, mix, matmap, bump };
+enum class MaterialKind : std::uint8_t { lambertian, rpv, vpd, transparent, mix, matmap, bump, reflectance_map };
 
 /// The wavelengths one path carries: one per band (the band centre for impulse bands, an RSR
 /// sample otherwise).
@@ -53,6 +55,29 @@ struct MaterialMap {
         const int i = std::clamp(int(v * Real(rows)), 0, rows - 1);
         const int j = std::clamp(int(u * Real(cols)), 0, cols - 1);
         return texels[std::size_t(i) * std::size_t(cols) + std::size_t(j)];
+    }
+};
+
+/// A reflectance map (`srmmap`): an opaque Lambertian reflector whose reflectance varies over
+/// (u,v), texels laid out like MaterialMap, each holding a spectrum tabulated at `nm`
+/// (ascending; linear between, constant beyond; one wavelength: every wavelength).
+struct ReflectanceMap {
+    int cols = 0, rows = 0;
+    std::vector<double> nm;
+    std::vector<float> rho;  ///< texel-major: texel t = row * cols + col, value (t, w) at t * nm.size() + w
+    std::size_t texel(Real u, Real v) const {
+        const int i = std::clamp(int(v * Real(rows)), 0, rows - 1);
+        const int j = std::clamp(int(u * Real(cols)), 0, cols - 1);
+        return std::size_t(i) * std::size_t(cols) + std::size_t(j);
+    }
+    /// The reflectance of texel t at wavelength x (nm).
+    float at(std::size_t t, double x) const {
+        const float* r = rho.data() + t * nm.size();
+        if (nm.size() == 1 || x <= nm.front()) return r[0];
+        if (x >= nm.back()) return r[nm.size() - 1];
+        const std::size_t k = std::size_t(std::upper_bound(nm.begin(), nm.end(), x) - nm.begin());
+        const double f = (x - nm[k - 1]) / (nm[k] - nm[k - 1]);
+        return float(double(r[k - 1]) + f * (double(r[k]) - double(r[k - 1])));
     }
 };
 
@@ -126,6 +151,16 @@ public:
     std::size_t size() const { return entries_.size(); }
     std::size_t bands() const { return n_bands_; }
     const Entry& entry(std::uint32_t m) const { return entries_[m]; }
+    /// The texel grid (cols, rows) of material m's map (a material map, a reflectance map, or a
+    /// bump map over one of them), or (0, 0).
+    std::pair<int, int> texel_grid(std::uint32_t m) const {
+        if (m >= entries_.size()) return {0, 0};
+        if (entries_[m].kind == MaterialKind::bump) m = entries_[m].count;
+        if (m < entries_.size() && entries_[m].kind == MaterialKind::reflectance_map)
+            return {rmaps_[entries_[m].first].cols, rmaps_[entries_[m].first].rows};
+        const MaterialMap* mm = material_map(m);
+        return mm ? std::pair<int, int>{mm->cols, mm->rows} : std::pair<int, int>{0, 0};
+    }
     /// The material map of material m (a matmap, or a bump over one), or nullptr.
     const MaterialMap* material_map(std::uint32_t m) const {
         if (m >= entries_.size()) return nullptr;
@@ -271,6 +306,28 @@ public:
         e.first = std::uint32_t(bumps_.size());
         e.count = base;
         bumps_.push_back(std::move(map));
+        return push(std::move(e));
+    }
+
+    /// An opaque Lambertian reflector with a reflectance per texel (values in [0, 1]).
+    std::uint32_t add_reflectance_map(const std::string& name, ReflectanceMap map, const std::string& where) {
+        if (map.cols <= 0 || map.rows <= 0 || map.nm.empty() ||
+            map.rho.size() != std::size_t(map.cols) * std::size_t(map.rows) * map.nm.size())
+            throw JobError(where, 0, "reflectance map '" + name + "': empty or inconsistent image");
+        for (std::size_t k = 0; k < map.rho.size(); ++k)
+            if (!(map.rho[k] >= 0.f && map.rho[k] <= 1.f)) {
+                const std::size_t t = k / map.nm.size();
+                char buf[160];
+                std::snprintf(buf, sizeof buf, "reflectance %g at row %zu, column %zu, %g nm is not in [0, 1]",
+                              double(map.rho[k]), t / std::size_t(map.cols) + 1, t % std::size_t(map.cols) + 1,
+                              map.nm[k % map.nm.size()]);
+                throw JobError(where, 0, "reflectance map '" + name + "': " + buf);
+            }
+        Entry e;
+        e.name = name;
+        e.kind = MaterialKind::reflectance_map;
+        e.first = std::uint32_t(rmaps_.size());
+        rmaps_.push_back(std::move(map));
         return push(std::move(e));
     }
 
@@ -501,6 +558,13 @@ private:
                                                const PathWavelengths& wl) const {
         if (e.kind == MaterialKind::lambertian) return eval_lambertian(e, sh, wi, wl);
         SpectralBundle out(n_bands_, 0.f);
+        if (e.kind == MaterialKind::reflectance_map) {
+            const Real c = lobe::consistent_cos(sh, wi, false);
+            if (sh.transmits(wi) || !(c > Real(0))) return out;
+            out = map_reflectance(e, sh, wl);
+            out *= float(c * Real(kInvPi));
+            return out;
+        }
         if (e.kind != MaterialKind::rpv && e.kind != MaterialKind::vpd) return out;
         // reflection only, in the shading frame
         if (sh.transmits(wi)) return out;
@@ -521,6 +585,15 @@ private:
                 out[b] = float(brdf::vpd_brf(p, li, lo) * scale);
             }
         }
+        return out;
+    }
+
+    /// A reflectance map's texel under sh.uv at the path's wavelengths.
+    SpectralBundle map_reflectance(const Entry& e, const Shading& sh, const PathWavelengths& wl) const {
+        const ReflectanceMap& r = rmaps_[e.first];
+        const std::size_t t = r.texel(sh.uv.x, sh.uv.y);
+        SpectralBundle out(n_bands_, 0.f);
+        for (std::size_t b = 0; b < n_bands_; ++b) out[b] = r.at(t, double(wl.nm[b]));
         return out;
     }
 
@@ -555,12 +628,21 @@ private:
             return (t ? e.p_transmit : 1.f - e.p_transmit) * float(c * Real(kInvPi));
         }
         if (e.kind == MaterialKind::rpv || e.kind == MaterialKind::vpd) return pdf_reflection_lobe(e, sh, wi);
+        if (e.kind == MaterialKind::reflectance_map && !sh.transmits(wi))
+            return float(lobe::consistent_cos(sh, wi, false) * Real(kInvPi));
         return 0.f;
     }
 
     [[gnu::noinline]] bool sample_leaf(const Entry& e, const Shading& sh, float u0, float u1, float u2,
                                        const PathWavelengths& wl, BsdfSample& s) const {
         if (e.kind == MaterialKind::lambertian) return sample_lambertian(e, sh, u0, u1, u2, wl, s);
+        if (e.kind == MaterialKind::reflectance_map) {  // cosine-weighted: weight = rho(uv)
+            Real c;
+            if (!lobe::sample_cosine(sh, false, u1, u2, s.wi, c)) return false;
+            s.weight = map_reflectance(e, sh, wl);
+            s.pdf = float(c * Real(kInvPi));
+            return !s.weight.is_black();
+        }
         if (e.kind != MaterialKind::rpv && e.kind != MaterialKind::vpd) return false;
         if (e.lobe_p > 0 && u0 < e.lobe_p) {
             const Vec3d lo(sh.frame.to_local(sh.wo));
@@ -590,6 +672,7 @@ private:
     std::vector<MaterialMap> maps_;
     std::vector<brdf::VpdParams> vpd_;  ///< per vpd material (omega in its channel)
     std::vector<BumpMap> bumps_;
+    std::vector<ReflectanceMap> rmaps_;
     bool any_transparent_ = false;
 };
 

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <functional>
 #include <map>
 #include <set>
@@ -32,12 +33,23 @@ struct DnImage {
     std::vector<double> dn;
 };
 
+/// A multi-channel float raster: channel c, row r, column k at (c * rows + r) * cols + k, first
+/// row first; channel names as the file gives them ("" if none).
+struct FloatImage {
+    int cols = 0, rows = 0;
+    std::vector<std::string> channels;
+    std::vector<float> values;
+};
+
 struct MaterialBuildOptions {
     std::vector<std::string> ground_materials;  ///< scene.ground_materials (names)
     std::string job_source;                     ///< for errors about ground_materials
     /// Reads an image's first channel as raw digital numbers; throws IoError. Needed only when
     /// a surface uses a material map.
     std::function<DnImage(const std::string& path)> load_dn_image;
+    /// Reads every channel of an image as floats; throws IoError. Needed only when a surface
+    /// uses a reflectance map (`srmmap`).
+    std::function<FloatImage(const std::string& path)> load_image;
 };
 
 /// The wavelength range a band samples: its centre (impulse) or its RSR support.
@@ -160,6 +172,52 @@ inline BumpMap bump_map(const SceneDescription& d, std::uint32_t i, const Materi
     return b;
 }
 
+/// The wavelength in a channel name such as "650nm" or "650.5 nm" (0 if none).
+inline double channel_wavelength(const std::string& name) {
+    char* end = nullptr;
+    const double w = std::strtod(name.c_str(), &end);
+    if (end == name.c_str() || !(w > 0) || !std::isfinite(w)) return 0;
+    std::string rest(end);
+    rest.erase(std::remove(rest.begin(), rest.end(), ' '), rest.end());
+    return rest == "nm" ? w : 0;
+}
+
+/// The reflectance map of `srmmap` material i: the image's channels at the material's nm= (or
+/// the channels' names, or one channel for every wavelength).
+inline ReflectanceMap reflectance_map(const SceneDescription& d, std::uint32_t i, const MaterialBuildOptions& opt) {
+    const MaterialDesc& m = d.materials[i];
+    const std::string where = d.location(m.loc);
+    if (!opt.load_image)
+        throw JobError(where, 0, "reflectance map '" + m.name + "': this build cannot read images (no image loader)");
+    const FloatImage im = opt.load_image(m.image);
+    const std::size_t nc = im.channels.size(), np = std::size_t(im.cols) * std::size_t(im.rows);
+    if (im.cols <= 0 || im.rows <= 0 || nc == 0 || im.values.size() != nc * np)
+        throw JobError(m.image, 0, "reflectance map '" + m.name + "': the image is empty");
+    ReflectanceMap r;
+    r.cols = im.cols;
+    r.rows = im.rows;
+    if (!m.map_wavelengths.empty()) {
+        r.nm = m.map_wavelengths;
+    } else if (nc == 1) {
+        r.nm = {550.0};  // one channel: the same reflectance at every wavelength
+    } else {
+        for (const auto& c : im.channels) r.nm.push_back(channel_wavelength(c));
+        bool ok = std::all_of(r.nm.begin(), r.nm.end(), [](double w) { return w > 0; });
+        for (std::size_t k = 1; ok && k < nc; ++k) ok = r.nm[k] > r.nm[k - 1];
+        if (!ok)
+            throw JobError(where, 0, "reflectance map '" + m.name + "': the image has " + std::to_string(nc) +
+                                         " channels whose names are not increasing wavelengths ('650nm' ...): "
+                                         "give them with nm=W1,W2,...");
+    }
+    if (r.nm.size() != nc)
+        throw JobError(where, 0, "reflectance map '" + m.name + "': nm= lists " + std::to_string(r.nm.size()) +
+                                     " wavelengths but the image has " + std::to_string(nc) + " channels");
+    r.rho.resize(nc * np);
+    for (std::size_t t = 0; t < np; ++t)
+        for (std::size_t c = 0; c < nc; ++c) r.rho[t * nc + c] = im.values[c * np + t];
+    return r;
+}
+
 /// The materials of scene d for the run's bands, in d's index order. used_by_primitives: the
 /// materials primitives name (io::materials_used_by_primitives); warnings collects spectra that
 /// do not cover a band. Throws JobError (or the loader's IoError) naming the file and line.
@@ -241,6 +299,13 @@ inline MaterialTable build_materials(const SceneDescription& d, const std::vecto
                 maps.push_back(i);
                 break;
             case MaterialDesc::Kind::bump: table.add_bump(m.name, m.components.at(0), bump_map(d, i, opt), where); break;
+            case MaterialDesc::Kind::reflectance_map: {
+                ReflectanceMap r = reflectance_map(d, i, opt);
+                const Tabulated range{r.nm, std::vector<double>(r.nm.size(), 0.0)};
+                table.add_reflectance_map(m.name, std::move(r), where);
+                check_spectrum_range(range, where + ": reflectance map '" + m.name + "'", bands, warnings);
+                break;
+            }
         }
     }
     for (std::uint32_t i : maps) table.set_matmap(i, material_map(d, i, opt), d.location(d.materials[i].loc));

@@ -106,7 +106,7 @@ struct CloneDesc {
 
 /// One material-library entry (docs/scene-format.md). Spectra are already read and tabulated.
 struct MaterialDesc {
-    enum class Kind { srm, transparent, mix, rpv, vpd, matmap, bump };
+    enum class Kind { srm, transparent, mix, rpv, vpd, matmap, bump, reflectance_map };
     std::string name;
     Kind kind = Kind::srm;
     // srm: reflectance (and transmittance) over wavelength; a constant is a 1-point table.
@@ -125,6 +125,9 @@ struct MaterialDesc {
     std::string bump_mode;  ///< "u", "v" or "uv"
     double bump_height = std::numeric_limits<double>::quiet_NaN();  ///< bump: metres per image unit
                             ///< (NaN: not given); components[0] is the material under the map
+    /// reflectance_map (`srmmap`): the wavelength (nm) of each image channel, ascending; empty:
+    /// from the channel names, or one channel for every wavelength
+    std::vector<double> map_wavelengths;
     bool defined = true;    ///< false for a name used by `usemtl` but not in any library
     bool ground = false;    ///< `ground NAME`: surfaces of this material are ground (tallies)
     SourceLoc loc;
