@@ -499,3 +499,31 @@ TEST_CASE("dem: a reflectance raster (srmmap) gives each pixel its own reflectan
         CHECK(std::string(e.what()).find("nm= lists 1 wavelengths but the image has 2 channels") != std::string::npos);
     }
 }
+
+TEST_CASE("dem: a legacy HIPL DEM placed by -extent, -origin and -v (unit pixels, first row north)", "[render][dem]") {
+    Scratch s;
+    s.write("m.matlib", "srm soil 0.4\n");
+    // 11 x 11 unit pixels, h = 0.1 col - 0.05 row (rows from the north): placed over 22 x 22 m
+    // (2 m pixels) with its south-west corner at (100, 200), heights doubled and raised by 5
+    image::HiplImage im;
+    im.rows = 11;
+    im.cols = 11;
+    im.pixel_format = image::kHiplFloat;
+    for (int r = 0; r < 11; ++r)
+        for (int c = 0; c < 11; ++c) im.values.push_back(0.1 * c - 0.05 * r);
+    image::write_hipl((s.dir / "dem.hips").string(), im);
+    s.write("scene.obj", "usemtl soil\ndem -filename dem.hips -extent 22 22 -origin 100 200 5 -v 2\n");
+    // z = 5 + 2 (0.1 col - 0.05 row) with x = 100 + 2 (col + 0.5), y = 222 - 2 (row + 0.5):
+    // dz/dx = 0.1, dz/dy = +0.05 (rows run south)
+    const auto r = s.run(kJob, {target(104, 204, 116, 216), "sensor.view_zenith_deg=[0, 20]",
+                                "sensor.view_azimuth_deg=[20, 200]"});
+    const Vec3d n = normalize(Vec3d{-0.1, -0.05, 1});
+    const Vec3d sun = direction_from_angles(radians(35.0), radians(20.0));
+    const double expect = 0.4 * dot(n, sun) / std::cos(radians(35.0));
+    for (const auto& v : r.views) {
+        INFO("view " << v.zenith_deg << "/" << v.azimuth_deg << " expected " << expect);
+        CHECK(v.brf.value[0] == Approx(expect).epsilon(1e-5));
+    }
+    // the reference plane is the lowest point: 5 + 2 (0 - 0.05 * 10) = 4
+    CHECK(r.geometry.reference_z == Approx(4.0).epsilon(1e-6));
+}
