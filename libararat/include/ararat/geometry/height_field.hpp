@@ -518,6 +518,33 @@ private:
         return r;
     }
 
+    /// The smallest block (level >= 1) holding every cell the ray can hit: the cells under its
+    /// segment [t_lo, t_hi] (already clipped to the DEM's height range), widened by one cell on
+    /// every side for the rounding of the sample coordinates. The root when that segment is
+    /// unbounded (a horizontal ray) or not finite.
+    void start_block(const RayCtx& c, const Real* xs, const Real* ys, std::uint32_t& bi, std::uint32_t& bj,
+                     int& level) const {
+        std::size_t lo[2], hi[2];
+        for (int a = 0; a < 2; ++a) {
+            const RayAxis& ax = a == 0 ? c.x : c.y;
+            const double d = ax.mode == 0 ? 0.0 : 1.0 / ax.inv;
+            const std::size_t cells = a == 0 ? cw_ : ch_;
+            const double first = double(a == 0 ? xs[0] : ys[0]), last = double(a == 0 ? xs[cells] : ys[cells]);
+            const double fa = (ax.o + c.t_lo * d - first) / (last - first) * double(cells);
+            const double fb = (ax.o + c.t_hi * d - first) / (last - first) * double(cells);
+            if (!std::isfinite(fa) || !std::isfinite(fb)) return;  // the root
+            const double f0 = std::min(fa, fb) - 1.0, f1 = std::max(fa, fb) + 1.0;
+            const double top = double(cells - 1);
+            lo[a] = f0 <= 0 ? 0 : f0 >= top ? cells - 1 : std::size_t(f0);
+            hi[a] = f1 <= 0 ? 0 : f1 >= top ? cells - 1 : std::size_t(f1);
+        }
+        int l = 1;
+        while (l < levels_ && ((lo[0] >> l) != (hi[0] >> l) || (lo[1] >> l) != (hi[1] >> l))) ++l;
+        level = l;
+        bi = std::uint32_t(lo[0] >> l);
+        bj = std::uint32_t(lo[1] >> l);
+    }
+
     template <bool Closest, bool Count>
     bool traverse(const Ray& ray, PrimHit* hit, TraversalCounts* counts) const {
         if constexpr (Count) ++counts->rays;
@@ -546,18 +573,23 @@ private:
         const Level* const lv = level_.data();
         const std::size_t nx = nx_, cw = cw_, ch = ch_;
 
-        // the root, tested as the single child of a virtual parent
+        // The start node: the smallest block that holds the cells under the ray's segment in the
+        // DEM's height range (a steep ray starts a few levels above its cell, not at the root),
+        // tested as the single child of a virtual parent.
         std::uint32_t bi = 0, bj = 0;
         int level = levels_;
+        start_block(c, xs, ys, bi, bj, level);
         {
-            const float* root = &mm[lv[std::size_t(levels_)].offset];
-            const Split sx = split(c.x, xs[0], xs[cw], xs[cw], false, c.pad);
-            const Split sy = split(c.y, ys[0], ys[ch], ys[ch], false, c.pad);
+            const std::size_t i0 = std::size_t(bi) << level, j0 = std::size_t(bj) << level;
+            const std::size_t i1 = std::min(i0 + (std::size_t(1) << level), cw), j1 = std::min(j0 + (std::size_t(1) << level), ch);
+            const float* range = &mm[mm_index(lv[std::size_t(level)], bi, bj)];
+            const Split sx = split(c.x, xs[i0], xs[i1], xs[i1], false, c.pad);
+            const Split sy = split(c.y, ys[j0], ys[j1], ys[j1], false, c.pad);
             if constexpr (Count) ++counts->nodes;
             const double t0 = std::max({sx.lo0, sy.lo0, c.t_lo}), t1 = std::min({sx.hi0, sy.hi0, c.t_hi});
             if (!(t0 <= t1)) return false;
             const double za = c.oz + t0 * c.dz, zb = c.oz + t1 * c.dz;
-            if (!(std::max(za, zb) >= double(root[0]) - c.pad && std::min(za, zb) <= double(root[1]) + c.pad))
+            if (!(std::max(za, zb) >= double(range[0]) - c.pad && std::min(za, zb) <= double(range[1]) + c.pad))
                 return false;
         }
         for (;;) {
