@@ -67,7 +67,9 @@
 /// per cell at level 1, 1/2 at level 2, ..., 8/3 in all. About 6.7 bytes per cell
 /// (memory_bytes()).
 ///
-/// **Traversal.** From the root, a block is entered only if the ray's segment over its xy
+/// **Traversal.** From the smallest block that holds the cells under the ray's segment within
+/// the DEM's height range (one cell wider on every side; the root for a horizontal ray): a
+/// steep ray starts a few levels above its cell. A block is entered only if the ray's segment over its xy
 /// footprint (a 2-D slab test) has a z range that overlaps the block's [min, max]; its children
 /// that pass are visited in ray order (the nearest at once, the others from a stack), and a
 /// block whose entry lies beyond the closest hit so far is skipped. A ray from above over a
