@@ -1,0 +1,93 @@
+// `ararat lai`, `ararat export`, `ararat preview` run as programs: exit statuses, the JSON keys,
+// the one-line message of a bad scene, the files they write.
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+#include "catch.hpp"
+#include "test_reader_util.hpp"
+
+using reader_test::TempDir;
+
+namespace {
+const std::string kArarat = std::string(ARARAT_BINARY_DIR) + "/bin/ararat";
+
+/// Runs `[env] ararat ARGS` with stdout and stderr captured; returns the exit status.
+int run(const std::string& args, const TempDir& dir, std::string& out, std::string& err, const std::string& env = "") {
+    const std::string o = dir / "stdout.txt", e = dir / "stderr.txt";
+    const int rc = std::system((env + " '" + kArarat + "' " + args + " >'" + o + "' 2>'" + e + "'").c_str());
+    auto slurp = [](const std::string& p) {
+        std::ifstream in(p);
+        std::ostringstream s;
+        s << in.rdbuf();
+        return s.str();
+    };
+    out = slurp(o);
+    err = slurp(e);
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+/// A small cloned canopy over a soil quad: 4 instances of a plant of 3 discs (r = 0.5) and a
+/// facet (area 0.5), on 16 m2 of ground.
+std::string write_scene(const TempDir& dir) {
+    dir.write("m.matlib", "srm leaf rho=0.45 tau=0.4\nsrm soil 0.15\nground soil\n");
+    return dir.write("s.obj",
+                     "mtllib m.matlib\nusemtl soil\nv 0 0 0\nv 4 0 0\nv 4 4 0\nv 0 4 0\nf 1 2 3 4\n"
+                     "!{\n#define\ng plant\nusemtl leaf\n"
+                     "v 0 0 1\nv 0 0 1\ndisc -2 -1 0.5\nv 0 0 1.5\nv 1 0 1\ndisc -2 -1 0.5\nv 0 0 2\nv 0 1 1\ndisc -2 -1 0.5\n"
+                     "v 0 0 0.5\nv 1 0 0.5\nv 0 1 0.5\nf -3 -2 -1\n!}\n"
+                     "clone 1 1 0 plant\nclone 3 1 0 plant\nclone 1 3 0 Rz 90 plant\nclone 3 3 0 plant\n");
+}
+}  // namespace
+
+TEST_CASE("ararat lai: status 0, the JSON keys and values; a bad scene gives one line and status 1", "[vtk][cli]") {
+    TempDir dir;
+    const std::string obj = write_scene(dir);
+    std::string out, err;
+    REQUIRE(run("lai '" + obj + "' --json --bins 9 --layers 5", dir, out, err) == 0);
+    const auto j = nlohmann::json::parse(out);
+    for (const char* k : {"scene", "ground", "lai", "leaf_area", "materials", "instances", "leaves", "ground_primitives",
+                          "profile", "leaf_angles", "notes", "warnings"})
+        CHECK(j.contains(k));
+    const double pi = std::acos(-1.0), leaf = 4 * (3 * pi * 0.25 + 0.5);
+    CHECK(j["ground"]["area"].get<double>() == 16.0);
+    CHECK(j["ground"]["from"] == "footprint");
+    CHECK(j["lai"].get<double>() == Approx(leaf / 16).epsilon(1e-12));
+    CHECK(j["instances"] == 4);
+    CHECK(j["leaves"] == 16);
+    CHECK(j["profile"]["lad"].size() == 5);
+    CHECK(j["leaf_angles"]["fraction"].size() == 9);
+    CHECK(j["leaf_angles"]["bin_width_deg"].get<double>() == 10.0);
+    double integral = 0;
+    for (const auto& v : j["profile"]["lad"]) integral += v.get<double>() * j["profile"]["dz"].get<double>();
+    CHECK(integral == Approx(leaf / 16).epsilon(1e-12));
+    bool soil_ground = false;
+    for (const auto& m : j["materials"])
+        if (m["name"] == "soil") soil_ground = m["ground"].get<bool>();
+    CHECK(soil_ground);
+    // --tile changes the ground area only
+    REQUIRE(run("lai '" + obj + "' --json --tile 0 0 8 8", dir, out, err) == 0);
+    CHECK(nlohmann::json::parse(out)["lai"].get<double>() == Approx(leaf / 64).epsilon(1e-12));
+    // the text form
+    REQUIRE(run("lai '" + obj + "'", dir, out, err) == 0);
+    CHECK(out.find("LAI          ") != std::string::npos);
+    CHECK(out.find("ground (left out)") != std::string::npos);
+    // a bad scene: one line "ararat: file:line: message", status 1
+    const std::string bad = dir.write("bad.obj", "v 0 0 0\nv 0 0 1\ndisc 1 2 -0.5\n");
+    REQUIRE(run("lai '" + bad + "'", dir, out, err) == 1);
+    CHECK(err.rfind("ararat: " + bad + ":3: ", 0) == 0);
+    CHECK(std::count(err.begin(), err.end(), '\n') == 1);
+    CHECK(out.empty());
+    // an unknown --leaf material: status 1 naming it; a usage error: status 2
+    REQUIRE(run("lai '" + obj + "' --leaf lef", dir, out, err) == 1);
+    CHECK(err.find("no material called 'lef'") != std::string::npos);
+    CHECK(run("lai '" + obj + "' --bins 0", dir, out, err) == 2);
+    CHECK(run("lai", dir, out, err) == 2);
+}
