@@ -17,7 +17,9 @@ struct GlobalOptions {
 using Action = std::function<int()>;
 Action add_bench(CLI::App& app, const GlobalOptions& g);  ///< `ararat bench` (apps/cmd_bench.cpp)
 Action add_info(CLI::App& app, const GlobalOptions& g);  ///< `ararat info` (apps/cmd_info.cpp)
+Action add_export(CLI::App& app, const GlobalOptions& g);  ///< `ararat export` (apps/cmd_export.cpp)
 Action add_lai(CLI::App& app, const GlobalOptions& g);  ///< `ararat lai` (apps/cmd_lai.cpp)
+Action add_preview(CLI::App& app, const GlobalOptions& g);  ///< `ararat preview` (apps/cmd_preview.cpp)
 Action add_render(CLI::App& app, const GlobalOptions& g);  ///< `ararat render` (apps/cmd_render.cpp)
 
 

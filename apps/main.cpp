@@ -39,6 +39,8 @@ int main(int argc, char** argv) {
     add("bench", "benchmark the acceleration structure (build, memory, rays/s; JSON lines)", add_bench);
     add("info", "counts, bounds, areas by material and memory of a scene file", add_info);
     add("lai", "leaf area index per material, leaf-area-density profile and leaf-angle histogram", add_lai);
+    add("export", "the scene as VTK PolyData (.vtp, or .vtm with clones kept) for ParaView", add_export);
+    add("preview", "an offscreen picture (PNG) of the scene, materials coloured", add_preview);
 
     try {
         app.parse(argc, argv);

@@ -84,8 +84,16 @@ if(ARARAT_WITH_HEAVY)
   ararat_adapter(gdal gdal GDAL::GDAL ararat::hipl)
   file(GLOB _vtk_src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/vtk/*.cpp)
   if(_vtk_src)
-    find_package(VTK 9.1 REQUIRED COMPONENTS CommonCore CommonDataModel FiltersCore IOXML)
-    ararat_adapter(vtk vtk VTK::CommonCore VTK::CommonDataModel VTK::FiltersCore VTK::IOXML)
+    # vtk: `ararat export` (XML PolyData / multiblock), `ararat preview` (offscreen OpenGL through
+    # X: Debian's VTK 9.1 has neither OSMesa nor EGL; X11 for the display probe).
+    set(_vtk_modules CommonCore CommonDataModel FiltersCore IOXML IOImage RenderingCore RenderingOpenGL2
+                     RenderingAnnotation RenderingFreeType)
+    find_package(VTK 9.1 REQUIRED COMPONENTS ${_vtk_modules})
+    find_package(X11 REQUIRED)
+    list(TRANSFORM _vtk_modules PREPEND VTK:: OUTPUT_VARIABLE _vtk_targets)
+    ararat_adapter(vtk vtk ${_vtk_targets} X11::X11)
+    # Without the object factories' auto-initialisation vtkRenderWindow::New() returns null.
+    vtk_module_autoinit(TARGETS ararat_vtk MODULES ${_vtk_targets})
   endif()
   file(GLOB _cgal_src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/cgal/*.cpp)
   if(_cgal_src)

@@ -21,7 +21,7 @@ set(ARARAT_TEST_DEPS_gdal    ararat::gdal ararat::hipl)
 set(ARARAT_TEST_DEPS_image   ararat::hipl ararat::image)
 set(ARARAT_TEST_DEPS_accel   ararat::scene_io)
 set(ARARAT_TEST_DEPS_bench   ararat::bench)
-set(ARARAT_TEST_DEPS_vtk     ararat::vtk ararat::scene_io)
+set(ARARAT_TEST_DEPS_vtk     ararat::vtk ararat::scene_io ararat::image)
 
 function(ararat_test_folder folder label)
   file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/test_*.cpp)

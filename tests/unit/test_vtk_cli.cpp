@@ -11,6 +11,8 @@
 #include <sstream>
 #include <string>
 
+#include "ararat/image/image_io.hpp"
+#include "ararat/tools/scene_vtk.hpp"
 #include "catch.hpp"
 #include "test_reader_util.hpp"
 
@@ -47,7 +49,7 @@ std::string write_scene(const TempDir& dir) {
 }
 }  // namespace
 
-TEST_CASE("ararat lai: status 0, the JSON keys and values; a bad scene gives one line and status 1", "[vtk][cli]") {
+TEST_CASE("ararat lai: status 0, the JSON keys and values, and a bad scene gives one line and status 1", "[vtk][cli]") {
     TempDir dir;
     const std::string obj = write_scene(dir);
     std::string out, err;
@@ -90,4 +92,78 @@ TEST_CASE("ararat lai: status 0, the JSON keys and values; a bad scene gives one
     CHECK(err.find("no material called 'lef'") != std::string::npos);
     CHECK(run("lai '" + obj + "' --bins 0", dir, out, err) == 2);
     CHECK(run("lai", dir, out, err) == 2);
+}
+
+TEST_CASE("ararat export: .vtp and .vtm that VTK reads back, and errors", "[vtk][cli]") {
+    TempDir dir;
+    const std::string obj = write_scene(dir);
+    std::string out, err;
+    const std::string vtp = dir / "s.vtp";
+    REQUIRE(run("export '" + obj + "' '" + vtp + "' --segments 12", dir, out, err) == 0);
+    // soil: 4 points, 2 cells; each of 4 plants: 3 discs of 12 points + a facet of 3
+    CHECK(out.find("wrote " + vtp + ": 160 points, 18 cells (4 clone instances expanded)") == 0);
+    const auto b = ararat::tools::read_vtk_summary(vtp).at(0);
+    CHECK(b.points == 160);
+    CHECK(b.cells == 18);
+    CHECK(b.material_names.size() == 4);  // WHITE, TRANSPARENT, leaf, soil
+    CHECK(std::count(b.material.begin(), b.material.end(), 2) == 16);
+    const std::string vtm = dir / "s.vtm";
+    REQUIRE(run("export '" + obj + "' '" + vtm + "' --instances keep", dir, out, err) == 0);
+    CHECK(out.find("in 3 blocks (world, instances: 4 of 1 prototype; 4 clone instances in all), 3 block files") !=
+          std::string::npos);
+    const auto blocks = ararat::tools::read_vtk_summary(vtm);
+    REQUIRE(blocks.size() == 3);
+    CHECK(blocks[2].name == "prototype plant");
+    CHECK(blocks[2].cells == 4);
+    // errors: a bad scene (one line, status 1), the wrong extension (status 1), a bad option (2)
+    const std::string bad = dir.write("bad.obj", "v 0 0 0\nf 1 1 1\n");
+    REQUIRE(run("export '" + bad + "' '" + vtp + "'", dir, out, err) == 1);
+    CHECK(err.rfind("ararat: " + bad + ":2: ", 0) == 0);
+    CHECK(std::count(err.begin(), err.end(), '\n') == 1);
+    REQUIRE(run("export '" + obj + "' '" + (dir / "s.vtk") + "'", dir, out, err) == 1);
+    CHECK(err.find("must end in .vtp") != std::string::npos);
+    CHECK(run("export '" + obj + "' '" + vtp + "' --instances copy", dir, out, err) == 2);
+    // the earlier file is still whole
+    CHECK(ararat::tools::read_vtk_summary(vtp).at(0).cells == 18);
+}
+
+TEST_CASE("ararat preview: a PNG of the requested size with non-background pixels (xvfb-run without a display)",
+          "[vtk][cli]") {
+    TempDir dir;
+    const std::string obj = write_scene(dir);
+    std::string out, err;
+    const std::string png = dir / "p.png";
+    // no DISPLAY: the command runs itself under xvfb-run
+    const int rc = run("preview '" + obj + "' '" + png + "' --size 300 200 --view top", dir, out, err, "env -u DISPLAY");
+    if (rc == 1 && err.find("no xvfb-run") != std::string::npos) {
+        WARN("no offscreen rendering here: " << err);
+        return;
+    }
+    INFO("stderr: " << err);
+    REQUIRE(rc == 0);
+    CHECK(out.find("wrote " + png + ": 300 x 200 pixels") == 0);
+    CHECK(out.find("  leaf            #") != std::string::npos);
+    const auto img = ararat::image::read_image(png);
+    CHECK(img.width == 300);
+    CHECK(img.height == 200);
+    REQUIRE(img.channels.size() >= 3);
+    // the background is (0.97, 0.97, 0.99); from the top the soil fills the frame's middle and
+    // the leaves are green
+    std::size_t other = 0, green = 0;
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            const float r = img.at(x, y, 0), g = img.at(x, y, 1), bl = img.at(x, y, 2);
+            if (std::abs(r - 0.97f) > 0.02f || std::abs(bl - 0.99f) > 0.02f) ++other;
+            if (g > r + 0.15f && g > bl + 0.15f) ++green;
+        }
+    CHECK(other > 300 * 200 / 4);
+    CHECK(green > 300 * 200 / 50);
+    // a bad scene: one line, status 1, no file
+    const std::string bad = dir.write("bad.obj", "v 0 0 0\nf 1 1 1\n");
+    REQUIRE(run("preview '" + bad + "' '" + (dir / "q.png") + "'", dir, out, err, "env -u DISPLAY") == 1);
+    CHECK(err.rfind("ararat: " + bad + ":2: ", 0) == 0);
+    CHECK(!std::filesystem::exists(dir / "q.png"));
+    // a display that cannot be opened: a clear error, status 1
+    REQUIRE(run("preview '" + obj + "' '" + (dir / "q.png") + "'", dir, out, err, "DISPLAY=:987") == 1);
+    CHECK(err == "ararat: preview: cannot open the X display ':987'\n");
 }

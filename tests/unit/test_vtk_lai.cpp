@@ -211,7 +211,7 @@ TEST_CASE("lai: the profile splits a triangle and a disc between layers exactly"
     CHECK(c.angle_fraction[0] == 1.0);
 }
 
-TEST_CASE("lai: clones multiply the leaf area by the instance count; affine clones stretch discs", "[vtk][lai]") {
+TEST_CASE("lai: clones multiply the leaf area by the instance count, affine clones stretch discs", "[vtk][lai]") {
     TempDir dir;
     const std::string proto = "!{\n#define\ng plant\nusemtl leaf\n" + disc_canopy(50, 0.1, 1, 0, 1, Angles::spherical, 3) +
                               "v 0 0 0\nv 0.3 0 0.2\nv 0 0.3 0.5\nf -3 -2 -1\n!}\n";
@@ -245,7 +245,7 @@ TEST_CASE("lai: clones multiply the leaf area by the instance count; affine clon
     CHECK(cs.angle_fraction[0] == 1.0);
 }
 
-TEST_CASE("lai: ground is left out (planes, ground materials, --ground); --leaf picks materials; solids count half",
+TEST_CASE("lai: ground is left out (planes, ground materials, --ground), --leaf picks materials, solids count half",
           "[vtk][lai]") {
     TempDir dir;
     const std::string lib = "srm leaf 0.5\nsrm bark 0.2\nsrm soil 0.1\nground soil\nsrm moss 0.3\n";
