@@ -87,9 +87,9 @@ int run_lai(const LaiOptions& o, const GlobalOptions& g) {
     std::ostringstream out;
     out << std::setprecision(6);
     out << "scene        " << o.scene << "\n";
-    out << "ground       [" << c.ground_rect[0] << ", " << c.ground_rect[1] << "] .. [" << c.ground_rect[2] << ", "
-        << c.ground_rect[3] << "], " << c.ground_area << " m2 (" << (c.tile_given ? "tile" : "xy footprint of the scene")
-        << ")\n";
+    out << std::setprecision(10) << "ground       [" << c.ground_rect[0] << ", " << c.ground_rect[1] << "] .. ["
+        << c.ground_rect[2] << ", " << c.ground_rect[3] << "], " << std::setprecision(6) << c.ground_area << " m2 ("
+        << (c.tile_given ? "tile" : "xy footprint of the scene") << ")\n";
     out << "LAI          " << c.lai << "  (leaf area " << c.leaf_area << " m2; " << c.instances
         << " clone instances)\n";
     out << "materials    leaf area (m2)        LAI   facets+discs     solids\n";
@@ -101,6 +101,14 @@ int run_lai(const LaiOptions& o, const GlobalOptions& g) {
         }
         out << std::setw(12) << m.leaf_area << std::setw(12) << m.lai << std::setw(15) << m.flat_primitives
             << std::setw(11) << m.solid_primitives << (m.leaf ? "" : "  (not a leaf material)") << "\n";
+    }
+    if (c.leaves == 0) {
+        out << "LAD profile  none: no facets or discs of leaf materials\n";
+        for (const auto& n : c.notes) out << "note: " << n << "\n";
+        std::cout << out.str();
+        if (!g.quiet)
+            for (const auto& w : d.warnings) std::cerr << "ararat: warning: " << w << "\n";
+        return 0;
     }
     out << "LAD profile  " << c.lad.size() << " layers of " << c.dz << " m from z = " << c.z_lo << " to " << c.z_hi
         << " (m2/m3; facets and discs: LAI " << c.profile_lai << ")\n";

@@ -299,4 +299,11 @@ TEST_CASE("lai: ground is left out (planes, ground materials, --ground), --leaf 
     reader_test::require_error([&] { canopy_structure(p); }, "", "no ground area");
     o.tile = std::array<double, 4>{0, 0, 2, 2};
     CHECK(canopy_structure(p, o).lai == 0.0);
+    // a material that only planes (or DEMs) use is ground though not marked: moss under a plane
+    const SceneDescription q = read(dir, "usemtl moss\nv 0 0 0\nv 0 0 1\nplane -1 -2\nusemtl leaf\nv 1 1 1\nv 0 0 1\ndisc -2 -1 0.5\n", lib);
+    const CanopyStructure cq = canopy_structure(q, o);
+    REQUIRE(find(cq, "moss"));
+    CHECK(find(cq, "moss")->ground);
+    CHECK(!find(cq, "moss")->leaf);
+    CHECK(cq.lai == Approx(disc / 4));
 }

@@ -95,7 +95,7 @@ CanopyStructure canopy_structure(const io::SceneDescription& d, const CanopyOpti
     }
 
     const GroupIndex ix(d);
-    std::vector<std::uint64_t> flat_n(M, 0), solid_n(M, 0), used(M, 0);
+    std::vector<std::uint64_t> flat_n(M, 0), solid_n(M, 0), used(M, 0), terrain_n(M, 0);
     std::vector<double> flat_a(M, 0.0);
     std::vector<Leaf> leaves;
     Bbox3<double> box;  // finite primitives (solids: from the statistics below)
@@ -163,13 +163,13 @@ CanopyStructure canopy_structure(const io::SceneDescription& d, const CanopyOpti
         solids(GroupIndex::kEllipsoid, [&](std::uint32_t i) { return d.ellipsoids[i].tag; });
         solids(GroupIndex::kSpheroid, [&](std::uint32_t i) { return d.spheroids[i].tag; });
         ix.for_each(GroupIndex::kPlane, v.group, [&](std::uint32_t i) {
-            mat(d.planes[i].tag);
+            ++terrain_n[mat(d.planes[i].tag)];
             ++planes;
             ++ground_prims;
         });
         ix.for_each(GroupIndex::kDem, v.group, [&](std::uint32_t i) {
             const DemDesc& q = d.dems[i];
-            mat(q.tag);
+            ++terrain_n[mat(q.tag)];
             ++dems;
             ++ground_prims;
             if (o.load_dem) {
@@ -238,8 +238,9 @@ CanopyStructure canopy_structure(const io::SceneDescription& d, const CanopyOpti
         MaterialCanopy m;
         m.name = d.materials[k].name;
         m.index = k;
-        m.ground = ground[k];
-        m.leaf = leaf[k];
+        // a material only planes and DEMs use is ground too (those are always ground)
+        m.ground = ground[k] || terrain_n[k] == used[k];
+        m.leaf = leaf[k] && !m.ground;
         m.flat_primitives = flat_n[k];
         m.solid_primitives = solid_n[k];
         m.flat_area = flat_a[k];

@@ -174,7 +174,13 @@ PreviewSummary render_scene_preview(const io::SceneDescription& d, const std::st
         x0 = std::min(x0, px), x1 = std::max(x1, px), y0 = std::min(y0, py), y1 = std::max(y1, py);
     }
     const Vec3d focal = c + right * (0.5 * (x0 + x1)) + up * (0.5 * (y0 + y1));
-    const double aspect = double(o.width) / double(o.height);
+    // the legend has a strip of its own on the right, so that it never hides the scene
+    const bool with_legend = o.legend && !s.materials.empty();
+    std::size_t longest = 4;
+    for (const auto& n : s.materials) longest = std::max(longest, n.size());
+    const double strip = with_legend ? std::min(0.35, double(longest + 4) * 11.0 / o.width) : 0.0;
+    ren->SetViewport(0, 0, 1 - strip, 1);
+    const double aspect = double(o.width) * (1 - strip) / double(o.height);
     vtkCamera* cam = ren->GetActiveCamera();
     cam->SetFocalPoint(focal.x, focal.y, focal.z);
     const Vec3d pos = focal + dir * (2.0 * diag);
@@ -190,7 +196,8 @@ PreviewSummary render_scene_preview(const io::SceneDescription& d, const std::st
     ren->ResetCameraClippingRange();
 
     vtkNew<vtkLegendBoxActor> legend;
-    if (o.legend && !s.materials.empty()) {
+    vtkNew<vtkRenderer> legend_ren;
+    if (with_legend) {
         vtkNew<vtkPolyData> square;
         {
             vtkNew<vtkPoints> p;
@@ -211,16 +218,16 @@ PreviewSummary render_scene_preview(const io::SceneDescription& d, const std::st
             legend->SetEntry(k, square, s.materials[std::size_t(k)].c_str(), col);
         }
         legend->GetEntryTextProperty()->SetColor(0.1, 0.1, 0.1);
-        legend->UseBackgroundOn();
-        legend->SetBackgroundColor(1, 1, 1);
-        legend->SetBackgroundOpacity(0.8);
+        legend->UseBackgroundOff();
         legend->BorderOff();
-        const double h = std::min(0.9, 0.045 * n * 768.0 / o.height);
+        const double h = std::min(0.95, 26.0 * n / o.height);  // about 26 pixels per entry
         legend->GetPositionCoordinate()->SetCoordinateSystemToNormalizedViewport();
-        legend->GetPositionCoordinate()->SetValue(0.01, 0.99 - h);
+        legend->GetPositionCoordinate()->SetValue(0.02, 0.98 - h);
         legend->GetPosition2Coordinate()->SetCoordinateSystemToNormalizedViewport();
-        legend->GetPosition2Coordinate()->SetValue(std::min(0.4, 0.2 * 1024.0 / o.width), h);
-        ren->AddViewProp(legend);
+        legend->GetPosition2Coordinate()->SetValue(0.96, h);
+        legend_ren->SetViewport(1 - strip, 0, 1, 1);
+        legend_ren->SetBackground(kBackground[0], kBackground[1], kBackground[2]);
+        legend_ren->AddViewProp(legend);
         if (s.materials.size() > std::size_t(n))
             s.notes.push_back("the legend shows the first " + std::to_string(n) + " materials");
     }
@@ -233,6 +240,7 @@ PreviewSummary render_scene_preview(const io::SceneDescription& d, const std::st
     rw->SetOffScreenRendering(1);
     rw->SetSize(o.width, o.height);
     rw->AddRenderer(ren);
+    if (with_legend) rw->AddRenderer(legend_ren);
     rw->SetMultiSamples(0);
     if (!rw->SupportsOpenGL()) throw Error("preview: no OpenGL 3.2 context on the X display '" + display_name() + "'");
     rw->Render();

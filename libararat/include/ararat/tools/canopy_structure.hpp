@@ -61,7 +61,7 @@ struct CanopyOptions {
 struct MaterialCanopy {
     std::string name;
     std::uint32_t index = 0;   ///< into SceneDescription::materials
-    bool ground = false;       ///< left out as ground
+    bool ground = false;       ///< left out as ground (marked, named, or used only by planes and DEMs)
     bool leaf = false;         ///< counted in the total LAI and the profiles
     std::uint64_t flat_primitives = 0;   ///< rendered facets and discs
     std::uint64_t solid_primitives = 0;  ///< rendered spheres, cylinders, ellipsoids, spheroids
