@@ -57,7 +57,7 @@ int run_export(const ExportOptions& o, const GlobalOptions& g) {
 
 Action add_export(CLI::App& app, const GlobalOptions& g) {
     auto o = std::make_shared<ExportOptions>();
-    app.description(
+    app.footer(
         "Writes the scene as VTK PolyData for ParaView (docs/tools.md): facets as triangles; discs,\n"
         "cylinders, spheres, ellipsoids and spheroids tessellated (--segments points around); planes\n"
         "as quads over the scene's xy bounds; DEMs as their triangulated height fields. Cell data:\n"

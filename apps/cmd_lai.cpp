@@ -131,7 +131,7 @@ int run_lai(const LaiOptions& o, const GlobalOptions& g) {
 
 Action add_lai(CLI::App& app, const GlobalOptions& g) {
     auto o = std::make_shared<LaiOptions>();
-    app.description(
+    app.footer(
         "Leaf area index of a scene: one-sided leaf area over ground area, per material, with the\n"
         "leaf-area-density profile over height and the leaf-angle histogram (docs/tools.md).\n"
         "Ground is left out: infinite planes, dem objects, materials marked `ground` and --ground.\n"

@@ -127,7 +127,7 @@ int run_preview(const PreviewCliOptions& o, const GlobalOptions& g) {
 
 Action add_preview(CLI::App& app, const GlobalOptions& g) {
     auto o = std::make_shared<PreviewCliOptions>();
-    app.description(
+    app.footer(
         "Renders the scene offscreen with VTK to a PNG, each material in its own colour (ground in\n"
         "earth tones), with a legend (docs/tools.md). Parallel projection framed on the scene unless\n"
         "--perspective. Needs an X display (Debian's VTK has no OSMesa/EGL): without DISPLAY it runs\n"
