@@ -306,4 +306,21 @@ TEST_CASE("lai: ground is left out (planes, ground materials, --ground), --leaf 
     CHECK(find(cq, "moss")->ground);
     CHECK(!find(cq, "moss")->leaf);
     CHECK(cq.lai == Approx(disc / 4));
+    // a DEM is ground; with a raster reader its footprint is its samples' extent (pixel centres)
+    dir.write("g.asc", "placeholder: the raster is made by the test's reader\n");
+    const SceneDescription t = read(dir, "usemtl soil\ndem -filename g.asc -origin 10 20 5\nusemtl leaf\nv 12 21 6\nv 0 0 1\ndisc -2 -1 0.5\n", lib);
+    CanopyOptions od;
+    od.load_dem = [](const ararat::DemDesc&) {
+        ararat::DemRaster r;
+        r.cols = 4, r.rows = 3, r.x0 = 0, r.y0 = 3, r.dx = 1, r.dy = -1;
+        r.heights.assign(12, 1.0f);
+        return r;
+    };
+    const CanopyStructure ct = canopy_structure(t, od);
+    CHECK(ct.ground_rect == std::array<double, 4>{10.5, 20.5, 13.5, 22.5});
+    CHECK(ct.lai == Approx(disc / 6));
+    CHECK(ct.ground_primitives == 1);
+    // without one, the -origin point (as ararat info): the disc's footprint and the origin
+    const CanopyStructure cu = canopy_structure(t);
+    CHECK(cu.ground_rect == std::array<double, 4>{10, 20, 12.5, 21.5});
 }

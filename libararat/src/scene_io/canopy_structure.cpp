@@ -101,8 +101,9 @@ CanopyStructure canopy_structure(const io::SceneDescription& d, const CanopyOpti
     Bbox3<double> box;  // finite primitives (solids: from the statistics below)
     std::uint64_t instances = 0, ground_prims = 0, planes = 0, dems = 0;
     bool dem_without_raster = false;
-    std::vector<DemRaster> rasters(o.load_dem ? d.dems.size() : 0);
-    std::vector<char> raster_read(rasters.size(), 0);
+    // a DEM's box in its group's frame, from its raster (read once; the heights are not kept)
+    std::vector<Bbox3<double>> dem_boxes(o.load_dem ? d.dems.size() : 0);
+    std::vector<char> raster_read(dem_boxes.size(), 0);
     auto vertex = [&](std::uint32_t i) -> Vec3d {
         if (i >= d.vertices.size()) throw Error(file0(d), 0, "vertex index out of range");
         return d.vertices[i];
@@ -175,7 +176,8 @@ CanopyStructure canopy_structure(const io::SceneDescription& d, const CanopyOpti
             if (o.load_dem) {
                 if (!raster_read[i]) {
                     try {
-                        rasters[i] = o.load_dem(q);
+                        const DemRaster r = o.load_dem(q);
+                        dem_boxes[i] = dem_box(place_dem(q, r), r);
                     } catch (const Error&) {
                         throw;
                     } catch (const std::exception& e) {
@@ -183,7 +185,7 @@ CanopyStructure canopy_structure(const io::SceneDescription& d, const CanopyOpti
                     }
                     raster_read[i] = 1;
                 }
-                box.extend(T.apply_box(dem_box(place_dem(q, rasters[i]), rasters[i])));
+                box.extend(T.apply_box(dem_boxes[i]));
             } else {  // as io::compute_scene_stats: the -origin / -extent rectangle
                 dem_without_raster = true;
                 box.extend(T.apply_point(q.origin));
