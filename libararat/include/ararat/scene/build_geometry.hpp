@@ -25,23 +25,32 @@
 ///   whose raster BuildSceneOptions::load_dem reads. A group transform that is not an
 ///   axis-aligned scale (with a positive vertical one) plus a translation keeps it as an
 ///   instance.
+/// Nothing here names a primitive type but step 0 (the DEMs' raster reader): the planner and the conversion loop over PrimitiveDescs
+/// (scene_description.hpp) and call each type's PrimitiveTraits (primitive_traits.hpp): its
+/// prepared data (step 0), content box, which transforms it absorbs, and its conversion.
 /// Errors: ararat::GeometryError "file:line: message" (the line of the primitive's `!{` group
 /// box, or of the clone, or of the `dem` statement) for degenerate primitives after conversion,
 /// clone recursion, nesting deeper than kMaxInstanceDepth, and rasters that cannot be read or
 /// held (the reader's message after the `dem` line).
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <exception>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
 #include "ararat/accel/executor.hpp"
 #include "ararat/core/error.hpp"
 #include "ararat/core/transform.hpp"
+#include "ararat/core/type_list.hpp"
 #include "ararat/scene/dem.hpp"
+#include "ararat/scene/primitive_traits.hpp"
 #include "ararat/scene/scene_description.hpp"
 #include "ararat/scene/traceable.hpp"
 
@@ -62,57 +71,22 @@ struct BuildSceneOptions {
 
 namespace detail {
 
-/// Linear part M of t with M^T M = s^2 I (to 1e-9 relative): a rotation/reflection times a
-/// uniform scale s, which maps a disc, sphere, cylinder or spheroid to one of the same kind.
-inline bool is_similarity(const Transform& t, double& s) {
-    const auto& m = t.m;
-    double g[9];
-    for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j) g[3 * i + j] = m[i] * m[j] + m[3 + i] * m[3 + j] + m[6 + i] * m[6 + j];
-    const double s2 = (g[0] + g[4] + g[8]) / 3;
-    s = std::sqrt(s2);
-    if (!(s2 > 0)) return false;
-    for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j)
-            if (std::abs(g[3 * i + j] - (i == j ? s2 : 0.0)) > 1e-9 * s2) return false;
-    return true;
-}
-
-/// Linear part diagonal (to 1e-12 relative): axis-aligned ellipsoids stay axis-aligned.
-inline bool is_axis_scale(const Transform& t) {
-    const auto& m = t.m;
-    const double big = std::max({std::abs(m[0]), std::abs(m[4]), std::abs(m[8])});
-    for (int k : {1, 2, 3, 5, 6, 7})
-        if (std::abs(m[std::size_t(k)]) > 1e-12 * big) return false;
-    return big > 0;
-}
-
-/// Inverse-transpose of the linear part applied to a normal direction (not normalised).
-inline Vec3d transform_normal(const Transform& t, const Vec3d& n) { return t.apply_normal(n); }
 
 class GeometryPlanner {
 public:
-    /// dem_boxes: the box of each `dem` object in its group's frame (scene/dem.hpp), or empty
-    /// if the scene has none.
-    explicit GeometryPlanner(const SceneDescription& d, std::vector<Bbox3<double>> dem_boxes = {})
-        : d_(d), dem_boxes_(std::move(dem_boxes)) {
+    /// data: the primitives' prepared data (a DEM's box in its group's frame); empty lists if
+    /// none was prepared.
+    explicit GeometryPlanner(const SceneDescription& d, const PrimitiveData& data = no_data()) : d_(d), data_(data) {
         const std::size_t ng = d.groups.size();
         groups_.resize(ng);
-        auto index = [&](const auto& v, auto member) {
+        for_each_type<PrimitiveDescs>([&]<class P>() {
+            const auto& v = primitives_of<P>(d);
             for (std::uint32_t i = 0; i < v.size(); ++i) {
                 const std::uint32_t g = v[i].tag.group;
                 if (g >= ng) throw GeometryError(file0(), 0, "primitive in a group that does not exist");
-                (groups_[g].*member).push_back(i);
+                groups_[g].prims[type_index_v<P, PrimitiveDescs>].push_back(i);
             }
-        };
-        index(d.triangles, &GroupPrims::triangles);
-        index(d.discs, &GroupPrims::discs);
-        index(d.spheres, &GroupPrims::spheres);
-        index(d.cylinders, &GroupPrims::cylinders);
-        index(d.ellipsoids, &GroupPrims::ellipsoids);
-        index(d.spheroids, &GroupPrims::spheroids);
-        index(d.planes, &GroupPrims::planes);
-        index(d.dems, &GroupPrims::dems);
+        });
         for (std::uint32_t i = 0; i < d.clones.size(); ++i) {
             const auto& c = d.clones[i];
             if (c.group >= ng || c.target >= ng) throw GeometryError(where(c.loc), 0, "clone of an unknown group");
@@ -121,6 +95,11 @@ public:
         }
         for (auto& g : groups_) g.local_box = Bbox3<double>{};
         for (std::uint32_t g = 0; g < ng; ++g) groups_[g].local_box = point_box(g);
+    }
+
+    static const PrimitiveData& no_data() {
+        static const PrimitiveData none;
+        return none;
     }
 
     struct PlacedInstance {
@@ -141,7 +120,7 @@ public:
         SourceLoc deepest;  // a clone on the deepest chain below
         Bbox3<double> box;      // approximate bounds (for centring), plan frame
         Vec3d centre{0, 0, 0};
-        bool has_planes = false;  // here or below
+        bool has_planes = false;  // infinite primitives (planes), here or below
         std::uint32_t order = 0;  // position children-first
     };
 
@@ -154,14 +133,21 @@ public:
     }
 
     const SceneDescription& d_;
-    std::vector<Bbox3<double>> dem_boxes_;
+    const PrimitiveData& data_;
     struct GroupPrims {
-        std::vector<std::uint32_t> triangles, discs, spheres, cylinders, ellipsoids, spheroids, planes, dems, clones;
+        /// The group's own primitives: indices into each list of PrimitiveDescs, in its order.
+        std::array<std::vector<std::uint32_t>, PrimitiveDescs::size> prims;
+        std::vector<std::uint32_t> clones;
         bool cloned = false;
         Bbox3<double> local_box;
-        bool has_round() const {
-            return !discs.empty() || !spheres.empty() || !cylinders.empty() || !spheroids.empty() ||
-                   !ellipsoids.empty();
+        template <class P>
+        const std::vector<std::uint32_t>& of() const { return prims[type_index_v<P, PrimitiveDescs>]; }
+        bool has_infinite() const {
+            bool any = false;
+            for_each_type<PrimitiveDescs>([&]<class P>() {
+                if constexpr (PrimitiveTraits<P>::infinite) any = any || !of<P>().empty();
+            });
+            return any;
         }
     };
     std::vector<GroupPrims> groups_;
@@ -181,32 +167,20 @@ private:
     /// Box of the positions a group's own primitives use (radii included), content frame.
     Bbox3<double> point_box(std::uint32_t g) const {
         Bbox3<double> b;
-        const auto& gp = groups_[g];
-        auto v = [&](std::uint32_t i) -> Vec3d { return i < d_.vertices.size() ? d_.vertices[i] : Vec3d{}; };
-        auto ball = [&](Vec3d c, double r) { b.extend(c - Vec3d(std::abs(r))); b.extend(c + Vec3d(std::abs(r))); };
-        for (auto i : gp.triangles) for (auto k : d_.triangles[i].v) b.extend(v(k));
-        for (auto i : gp.discs) ball(v(d_.discs[i].centre), d_.discs[i].radius);
-        for (auto i : gp.spheres) ball(v(d_.spheres[i].centre), d_.spheres[i].radius);
-        for (auto i : gp.cylinders) { ball(v(d_.cylinders[i].base), d_.cylinders[i].radius); ball(v(d_.cylinders[i].top), d_.cylinders[i].radius); }
-        for (auto i : gp.ellipsoids) {
-            const auto& e = d_.ellipsoids[i];
-            const Vec3d c = v(e.base) + Vec3d(0, 0, e.semi_axes.z);
-            b.extend(c - abs(e.semi_axes));
-            b.extend(c + abs(e.semi_axes));
-        }
-        for (auto i : gp.spheroids) { ball(v(d_.spheroids[i].base), d_.spheroids[i].radius); ball(v(d_.spheroids[i].tip), d_.spheroids[i].radius); }
-        for (auto i : gp.dems)
-            if (i < dem_boxes_.size()) b.extend(dem_boxes_[i]);
+        for_each_type<PrimitiveDescs>([&]<class P>() {
+            for (auto i : groups_[g].of<P>())
+                PrimitiveTraits<P>::content_box(b, primitives_of<P>(d_)[i], d_, data_.of<P>(i));
+        });
         return b;
     }
 
+    /// Whether every primitive of group g can absorb t (else g becomes an instance).
     bool representable(std::uint32_t g, const Transform& t) const {
-        const auto& gp = groups_[g];
-        if (!gp.dems.empty() && !dem_representable(t)) return false;
-        if (!gp.has_round()) return true;
-        double s;
-        if (!is_similarity(t, s)) return false;
-        return gp.ellipsoids.empty() || is_axis_scale(t);
+        bool ok = true;
+        for_each_type<PrimitiveDescs>([&]<class P>() {
+            if (ok && !groups_[g].of<P>().empty()) ok = PrimitiveTraits<P>::absorbs(t);
+        });
+        return ok;
     }
 
     /// Group c's contents go into plan p with transform t (c content -> p frame): flattened,
@@ -256,7 +230,7 @@ private:
         Plan& pl = plans_[p];
         for (const Member& m : pl.members) {
             pl.box.extend(m.to_plan.apply_box(groups_[m.group].local_box));
-            if (!groups_[m.group].planes.empty()) pl.has_planes = true;
+            if (groups_[m.group].has_infinite()) pl.has_planes = true;
         }
         for (const PlacedInstance& in : pl.instances) {
             const Plan& c = plans_[in.plan];
@@ -283,30 +257,26 @@ template <class Exec = accel::SerialExecutor>
 SceneGeometry build_scene_geometry(const SceneDescription& d, const BuildSceneOptions& o = {},
                                    const Exec& exec = {}) {
     if (d.groups.empty()) return {};
-    // Step 0: the DEMs' rasters, placements and boxes (in their groups' frames).
-    std::vector<DemRaster> rasters(d.dems.size());
-    std::vector<DemPlacement> placements(d.dems.size());
-    std::vector<Bbox3<double>> dem_boxes(d.dems.size());
-    for (std::size_t i = 0; i < d.dems.size(); ++i) {
-        const DemDesc& dem = d.dems[i];
+    // Step 0: what primitives need from outside, per item (a DEM's raster, placement and box in
+    // its group's frame).
+    PrimitiveSources src;
+    src.dem_raster = [&](const DemDesc& dem) -> std::optional<DemRaster> {
         const std::string file = dem.loc.file < d.files.size() ? d.files[dem.loc.file] : "<scene>";
         if (!o.load_dem)
             throw GeometryError(file, int(dem.loc.line), "dem objects need a raster reader, and this program has none "
                                                          "(build with the GDAL adapter)");
         try {
-            rasters[i] = o.load_dem(dem);
-            if (o.check_dem) o.check_dem(dem, rasters[i]);
-            if (!std::isnan(dem.fill))  // `-fill h`: nodata becomes height h instead of a hole
-                for (float& h : rasters[i].heights)
-                    if (std::isnan(h)) h = float(dem.fill);
+            DemRaster r = o.load_dem(dem);
+            if (o.check_dem) o.check_dem(dem, r);
+            return r;
         } catch (const std::exception& e) {
             throw GeometryError(file, int(dem.loc.line), std::string("dem: ") + e.what());
         }
-        placements[i] = place_dem(dem, rasters[i]);
-        dem_boxes[i] = dem_box(placements[i], rasters[i]);
-    }
+    };
+    PrimitiveData data;
+    data.prepare(d, src);
     // Step 1: plan prototypes (which groups, flattened or instanced, with what transforms).
-    detail::GeometryPlanner pl(d, dem_boxes);
+    detail::GeometryPlanner pl(d, data);
     pl.plan();
     auto& plans = pl.plans_;
     // Step 2: centres (children first; the world's centre is the scene offset).
@@ -319,128 +289,44 @@ SceneGeometry build_scene_geometry(const SceneDescription& d, const BuildSceneOp
     }
     const Vec3d offset = plans[0].centre;
     // Step 3: convert primitives into each prototype's centred frame, validating them.
-    auto vertex = [&](std::uint32_t i, const SourceLoc& loc) -> const Vec3d& {
-        if (i >= d.vertices.size()) pl.fail(loc, "vertex index out of range");
-        return d.vertices[i];
-    };
     std::vector<PrototypeParts> parts(plans.size());
     std::vector<Plane> planes;
-    const bool have_normals = !d.vertex_normals.empty();
-    const bool have_uv = !d.vertex_uv.empty();  // `!local u v`: per-vertex (u,v) of facets
     for (std::uint32_t idx : pl.order_) {
         const auto& plan = plans[idx];
         PrototypeParts& out = parts[plans[idx].order];
+        PrimitiveSet& ps = out.primitives;
         const Transform to_centre = Transform::translate(-plan.centre);
+        for_each_type<PrimitiveDescs>([&]<class P>() {
+            if constexpr (!PrimitiveTraits<P>::infinite) {
+                std::size_t n = 0;
+                for (const auto& m : plan.members) n += pl.groups_[m.group].template of<P>().size();
+                if (n) ps.reserve(PrimitiveTraits<P>::traced, ps.count(PrimitiveTraits<P>::traced) + n);
+            }
+        });
         for (const auto& m : plan.members) {
             const auto& gp = pl.groups_[m.group];
-            const GroupDesc& gd = d.groups[m.group];
-            const Transform t = to_centre * m.to_plan;
-            double s = 1;
-            detail::is_similarity(t, s);
-            auto check = [&](const char* what, std::uint32_t k, const char* msg) {
-                if (msg)
-                    pl.fail(gd.loc, std::string(what) + " " + std::to_string(k + 1) +
-                                        (gd.name.empty() ? std::string() : " in group '" + gd.name + "'") +
-                                        ": " + msg);
+            const ConvertFrame f(d, d.groups[m.group], to_centre * m.to_plan);
+            // bump maps need the surface derivatives, which facets, discs and planes provide; a
+            // group's refusals are checked before its first primitive that refuses them is
+            // converted
+            bool refused = false;
+            auto refuse_bump_maps = [&] {
+                for_each_type<PrimitiveDescs>([&]<class Q>() {
+                    if constexpr (!PrimitiveTraits<Q>::bump_maps)
+                        for (auto i : gp.template of<Q>())
+                            if (f.bump_mapped(primitives_of<Q>(d)[i].tag))
+                                f.check(PrimitiveTraits<Q>::name, i,
+                                        "has a bump-mapped material: bump maps apply to facets, discs and planes only");
+                });
             };
-            PrimitiveSet& ps = out.primitives;
-            ps.reserve(PrimType::triangle, ps.count(PrimType::triangle) + gp.triangles.size());
-            ps.reserve(PrimType::disc, ps.count(PrimType::disc) + gp.discs.size());
-            for (auto i : gp.triangles) {
-                const auto& tr = d.triangles[i];
-                Vec3r v[3];
-                for (int k = 0; k < 3; ++k) v[k] = Vec3r(t.apply_point(vertex(tr.v[k], gd.loc)));
-                check("triangle", i, Triangle::invalid(v[0], v[1], v[2]));
-                const Triangle tri{v[0], v[1], v[2], tr.tag.material};
-                bool normals = false;
-                std::array<Vec3r, 3> n{};
-                if (have_normals) {
-                    normals = true;
-                    for (int k = 0; k < 3; ++k) {
-                        const Vec3d nk = tr.v[k] < d.vertex_normals.size() ? d.vertex_normals[tr.v[k]] : Vec3d(NAN);
-                        if (!is_finite(nk) || length_squared(nk) == 0) { normals = false; break; }
-                        n[std::size_t(k)] = Vec3r(normalize(detail::transform_normal(t, nk)));
-                    }
+            for_each_type<PrimitiveDescs>([&]<class P>() {
+                using Traits = PrimitiveTraits<P>;
+                if constexpr (!Traits::infinite) {
+                    if constexpr (!Traits::bump_maps)
+                        if (!std::exchange(refused, true)) refuse_bump_maps();
+                    for (auto i : gp.template of<P>()) Traits::convert(primitives_of<P>(d)[i], i, f, data.of<P>(i), ps);
                 }
-                int n_uv = 0;
-                std::array<Vec2r, 3> uv{};
-                for (int k = 0; have_uv && k < 3; ++k) {
-                    const Vec2d q = tr.v[k] < d.vertex_uv.size() ? d.vertex_uv[tr.v[k]] : Vec2d(NAN, NAN);
-                    if (std::isfinite(q.x) && std::isfinite(q.y)) {
-                        uv[std::size_t(k)] = Vec2r(Real(q.x), Real(q.y));
-                        ++n_uv;
-                    }
-                }
-                const bool has_uv = n_uv == 3;
-                // a mapped facet with `!local` on some of its vertices only: its (u,v) are undefined
-                if (n_uv > 0 && n_uv < 3 && tr.tag.material < d.materials.size() &&
-                    (d.materials[tr.tag.material].kind == MaterialDesc::Kind::matmap ||
-                     d.materials[tr.tag.material].kind == MaterialDesc::Kind::bump))
-                {
-                    std::string msg = "uses the mapped material '";
-                    msg += d.materials[tr.tag.material].name;
-                    msg += "' but only some of its vertices have '!local u v' (give all three, or none for "
-                           "barycentric (u,v))";
-                    check("triangle", i, msg.c_str());
-                }
-                ps.add(tri, normals ? &n : nullptr, has_uv ? &uv : nullptr);
-            }
-            for (auto i : gp.discs) {
-                const auto& x = d.discs[i];
-                const Vec3r c(t.apply_point(vertex(x.centre, gd.loc)));
-                const Vec3d nd = detail::transform_normal(t, vertex(x.normal, gd.loc));
-                const Vec3r n(length_squared(nd) > 0 ? normalize(nd) : nd);
-                const Real r = Real(x.radius * s);
-                check("disc", i, Disc::invalid(c, n, r));
-                ps.add(Disc::make(c, n, r, x.tag.material));
-            }
-            // bump maps need the surface derivatives, which facets, discs and planes provide
-            auto no_bump = [&](const char* what, std::uint32_t k, const PrimTag& tag) {
-                if (tag.material < d.materials.size() && d.materials[tag.material].kind == MaterialDesc::Kind::bump)
-                    check(what, k, "has a bump-mapped material: bump maps apply to facets, discs and planes only");
-            };
-            for (auto i : gp.spheres) no_bump("sphere", i, d.spheres[i].tag);
-            for (auto i : gp.cylinders) no_bump("cylinder", i, d.cylinders[i].tag);
-            for (auto i : gp.ellipsoids) no_bump("ellipsoid", i, d.ellipsoids[i].tag);
-            for (auto i : gp.spheroids) no_bump("spheroid", i, d.spheroids[i].tag);
-            for (auto i : gp.spheres) {
-                const auto& x = d.spheres[i];
-                const Vec3r c(t.apply_point(vertex(x.centre, gd.loc)));
-                const Real r = Real(x.radius * s);
-                check("sphere", i, Sphere::invalid(c, r));
-                ps.add(Sphere{c, r, x.tag.material});
-            }
-            for (auto i : gp.cylinders) {
-                const auto& x = d.cylinders[i];
-                const Vec3r b(t.apply_point(vertex(x.base, gd.loc))), tp(t.apply_point(vertex(x.top, gd.loc)));
-                const Real r = Real(x.radius * s);
-                check("cylinder", i, Cylinder::invalid(b, tp, r));
-                ps.add(Cylinder{b, tp, r, x.tag.material, x.capped});
-            }
-            for (auto i : gp.ellipsoids) {
-                const auto& x = d.ellipsoids[i];
-                const Vec3d c = vertex(x.base, gd.loc) + Vec3d(0, 0, x.semi_axes.z);
-                const Vec3r cr(t.apply_point(c));
-                const Vec3r ax(Real(std::abs(t.m[0] * x.semi_axes.x)), Real(std::abs(t.m[4] * x.semi_axes.y)),
-                               Real(std::abs(t.m[8] * x.semi_axes.z)));
-                check("ellipsoid", i, Ellipsoid::invalid(cr, ax));
-                ps.add(Ellipsoid{cr, ax, x.tag.material});
-            }
-            for (auto i : gp.spheroids) {
-                const auto& x = d.spheroids[i];
-                const Vec3r b(t.apply_point(vertex(x.base, gd.loc))), tp(t.apply_point(vertex(x.tip, gd.loc)));
-                const Real r = Real(x.radius * s);
-                check("spheroid", i, Spheroid::invalid(b, tp, r));
-                ps.add(Spheroid{b, tp, r, x.tag.material});
-            }
-            for (auto i : gp.dems) {
-                const DemDesc& x = d.dems[i];
-                try {
-                    ps.add(make_height_field(rasters[i], placements[i], t, x.tag.material));
-                } catch (const std::invalid_argument& e) {
-                    pl.fail(x.loc, std::string("dem '") + x.filename + "': " + e.what());
-                }
-            }
+            });
         }
         for (const auto& in : plan.instances) {
             const auto& child = plans[in.plan];
@@ -459,26 +345,22 @@ SceneGeometry build_scene_geometry(const SceneDescription& d, const BuildSceneOp
     };
     std::vector<Frame> todo{{0, Transform::identity(), 0}};
     while (!todo.empty()) {
-        const Frame f = todo.back();
+        const Frame fr = todo.back();
         todo.pop_back();
-        const auto& plan = plans[f.plan];
+        const auto& plan = plans[fr.plan];
         if (!plan.has_planes) continue;
         const Transform to_centre = Transform::translate(-plan.centre);
         for (const auto& m : plan.members) {
-            const GroupDesc& gd = d.groups[m.group];
-            const Transform t = f.to_world * to_centre * m.to_plan;
-            for (auto i : pl.groups_[m.group].planes) {
-                const auto& x = d.planes[i];
-                const Vec3r p(t.apply_point(vertex(x.point, gd.loc)));
-                const Vec3r n(detail::transform_normal(t, vertex(x.normal, gd.loc)));
-                if (const char* msg = Plane::invalid(p, n))
-                    pl.fail(gd.loc, "plane " + std::to_string(i + 1) + ": " + msg);
-                planes.push_back(Plane::make(p, n, x.tag.material));
-            }
+            const ConvertFrame f(d, d.groups[m.group], fr.to_world * to_centre * m.to_plan);
+            for_each_type<PrimitiveDescs>([&]<class P>() {
+                if constexpr (PrimitiveTraits<P>::infinite)
+                    for (auto i : pl.groups_[m.group].template of<P>())
+                        PrimitiveTraits<P>::convert(primitives_of<P>(d)[i], i, f, data.of<P>(i), planes);
+            });
         }
         for (const auto& in : plan.instances)
-            todo.push_back({in.plan, f.to_world * to_centre * in.local_to_parent * Transform::translate(plans[in.plan].centre),
-                            f.depth + 1});
+            todo.push_back({in.plan, fr.to_world * to_centre * in.local_to_parent * Transform::translate(plans[in.plan].centre),
+                            fr.depth + 1});
     }
     // Step 5: hierarchies.
     return SceneGeometry::assemble(std::move(parts), std::move(planes), offset, o.bvh, exec);

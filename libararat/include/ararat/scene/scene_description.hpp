@@ -14,11 +14,13 @@
 #include <cstdint>
 #include <limits>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
 #include "ararat/core/spectrum.hpp"
 #include "ararat/core/transform.hpp"
+#include "ararat/core/type_list.hpp"
 #include "ararat/core/vec.hpp"
 
 namespace ararat {
@@ -155,6 +157,46 @@ struct SceneDescription {
         return (l.file < files.size() ? files[l.file] : std::string("?")) + ":" + std::to_string(l.line);
     }
 };
+
+/// The primitive lists of a SceneDescription, one per description type, in the order of the
+/// statistics' counts. The builder (build_geometry.hpp), the statistics (io/scene_stats.hpp) and
+/// `ararat info` iterate them; what each type does is its PrimitiveTraits
+/// (scene/primitive_traits.hpp). A new primitive adds its list here (docs/architecture.md).
+inline constexpr std::tuple kPrimitiveLists{
+    &SceneDescription::triangles, &SceneDescription::discs,     &SceneDescription::spheres,
+    &SceneDescription::cylinders, &SceneDescription::ellipsoids, &SceneDescription::spheroids,
+    &SceneDescription::planes,    &SceneDescription::dems};
+
+namespace detail {
+template <class M>
+struct primitive_list_element;
+template <class D>
+struct primitive_list_element<std::vector<D> SceneDescription::*> {
+    using type = D;
+};
+template <class... M>
+TypeList<typename primitive_list_element<M>::type...> primitive_list_types(const std::tuple<M...>&);
+}  // namespace detail
+
+/// The description types of kPrimitiveLists, in its order.
+using PrimitiveDescs = decltype(detail::primitive_list_types(kPrimitiveLists));
+
+/// The list of d that holds the primitives of description type D.
+template <class D>
+const std::vector<D>& primitives_of(const SceneDescription& d) {
+    return d.*std::get<std::vector<D> SceneDescription::*>(kPrimitiveLists);
+}
+template <class D>
+std::vector<D>& primitives_of(SceneDescription& d) {
+    return d.*std::get<std::vector<D> SceneDescription::*>(kPrimitiveLists);
+}
+
+/// f(list) for every primitive list of d (a SceneDescription, const or not), in the order of
+/// kPrimitiveLists.
+template <class S, class F>
+void for_each_primitive_list(S& d, F&& f) {
+    std::apply([&](auto... list) { (f(d.*list), ...); }, kPrimitiveLists);
+}
 
 /// `used` (one flag per material, e.g. the materials primitives name) closed over what a used
 /// material stands for: mix components, a bump map's material, material-map entries (by name;
