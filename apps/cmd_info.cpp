@@ -28,16 +28,11 @@ struct InfoOptions {
 };
 
 nlohmann::json counts_json(const io::PrimitiveCounts& c) {
-    return {{"triangles", c.triangles},
-            {"discs", c.discs},
-            {"spheres", c.spheres},
-            {"cylinders", c.cylinders},
-            {"closed_cylinders", c.closed_cylinders},
-            {"ellipsoids", c.ellipsoids},
-            {"spheroids", c.spheroids},
-            {"planes", c.planes},
-            {"dems", c.dems},
-            {"total", c.total()}};
+    nlohmann::json j;
+    const auto& kinds = io::count_kinds();
+    for (std::size_t k = 0; k < kinds.size(); ++k) j[kinds[k].key] = c.n[k];
+    j["total"] = c.total();
+    return j;
 }
 
 /// The CRS's name from its WKT (the first quoted string), or "none".
@@ -48,17 +43,12 @@ std::string crs_name(const std::string& wkt) {
     return b == std::string::npos ? wkt.substr(a + 1) : wkt.substr(a + 1, b - a - 1);
 }
 
-/// What each `dem` object's raster holds (docs/terrain.md); throws IoError for a raster that
-/// cannot be read. Empty without the GDAL adapter.
+/// Each `dem` object's raster (docs/terrain.md), heights included; throws IoError for a raster
+/// that cannot be read. Empty without the GDAL adapter.
 std::vector<io::DemRaster> dem_rasters(const io::SceneDescription& d) {
     std::vector<io::DemRaster> out;
 #if ARARAT_HAVE_HEAVY
-    for (const auto& dem : d.dems) {
-        io::DemRaster r = io::read_dem_raster(dem.filename);
-        r.heights.clear();
-        r.heights.shrink_to_fit();
-        out.push_back(std::move(r));
-    }
+    for (const auto& dem : d.dems) out.push_back(io::read_dem_raster(dem.filename));
 #else
     (void)d;
 #endif
@@ -70,8 +60,20 @@ int run_info(const InfoOptions& o, const GlobalOptions& g) {
     ro.material_libraries = o.materials;
     ro.require_materials = !o.allow_undefined;
     const io::SceneDescription d = io::read_scene(o.scene, ro);
-    const io::SceneStats s = io::compute_scene_stats(d);
-    const std::vector<io::DemRaster> dems = dem_rasters(d);
+    // The rasters are read once: their heights go to the statistics (the DEMs' true bounds and
+    // areas), the rest stays for the report.
+    std::vector<io::DemRaster> dems = dem_rasters(d);
+    io::SceneStatsOptions so;
+    if (!dems.empty())
+        so.load_dem = [&](const io::DemDesc& dem) {
+            io::DemRaster& kept = dems[std::size_t(&dem - d.dems.data())];
+            std::vector<float> heights = std::move(kept.heights);
+            kept.heights = {};
+            io::DemRaster r = kept;
+            r.heights = std::move(heights);
+            return r;
+        };
+    const io::SceneStats s = io::compute_scene_stats(d, so);
     const std::uint64_t prims = s.stored.total();
     // The traced scene as `render` builds it: memory held (primitives + hierarchies), and the
     // one-sided area of finite primitives per unit area of their xy bounds (an LAI for canopies).
@@ -153,15 +155,8 @@ int run_info(const InfoOptions& o, const GlobalOptions& g) {
         out << "  " << std::left << std::setw(16) << name << std::right << std::setw(10) << num(a)
             << " " << std::setw(13) << num(b) << "\n";
     };
-    row("triangles", s.stored.triangles, s.rendered.triangles);
-    row("discs", s.stored.discs, s.rendered.discs);
-    row("spheres", s.stored.spheres, s.rendered.spheres);
-    row("cylinders", s.stored.cylinders, s.rendered.cylinders);
-    row("closed cylinders", s.stored.closed_cylinders, s.rendered.closed_cylinders);
-    row("ellipsoids", s.stored.ellipsoids, s.rendered.ellipsoids);
-    row("spheroids", s.stored.spheroids, s.rendered.spheroids);
-    row("planes", s.stored.planes, s.rendered.planes);
-    row("dems", s.stored.dems, s.rendered.dems);
+    const auto& kinds = io::count_kinds();
+    for (std::size_t k = 0; k < kinds.size(); ++k) row(kinds[k].label, s.stored.n[k], s.rendered.n[k]);
     row("total", s.stored.total(), s.rendered.total());
     if (s.bounds.empty()) {
         out << "bounds     (empty)\n";

@@ -21,15 +21,9 @@ using nlohmann::json;
 namespace {
 
 json counts(const PrimitiveCounts& c) {
-    return {{"triangles", c.triangles},
-            {"discs", c.discs},
-            {"spheres", c.spheres},
-            {"cylinders", c.cylinders},
-            {"closed_cylinders", c.closed_cylinders},
-            {"ellipsoids", c.ellipsoids},
-            {"spheroids", c.spheroids},
-            {"planes", c.planes},
-            {"dems", c.dems}};
+    json j;
+    for (std::size_t k = 0; k < count_kinds().size(); ++k) j[count_kinds()[k].key] = c.n[k];
+    return j;
 }
 
 json actual(const SceneDescription& d, const SceneStats& s) {

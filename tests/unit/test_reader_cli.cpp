@@ -2,11 +2,13 @@
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <utility>
 
 #include "catch.hpp"
 #include "test_reader_util.hpp"
@@ -66,6 +68,40 @@ TEST_CASE("ararat info --json --materials: counts and areas", "[reader][cli]") {
     CHECK(j["materials"][0]["name"] == "leaf");
     CHECK(j["materials"][0]["area"].get<double>() == Approx(3 * 2.0));
     CHECK(j["bounds"]["max"][1].get<double>() == Approx(7.0));
+}
+
+TEST_CASE("ararat info: a DEM's bounds and area are those of its raster's surface", "[reader][cli]") {
+#if ARARAT_HAVE_HEAVY
+    TempDir dir;
+    const std::string lib = dir.write("m.matlib", "srm soil 0.2\n");
+    const std::string obj = dir.write("s.obj", "usemtl soil\ndem -filename g.asc\n");
+    // 9 x 5 pixels of 10 m from (1000, 2000): the pixel centres span 80 x 40 m
+    auto grid = [&](double a, double b) {
+        std::ostringstream o;
+        o << "ncols 9\nnrows 5\nxllcorner 1000\nyllcorner 2000\ncellsize 10\nNODATA_value -9999\n";
+        for (int r = 0; r < 5; ++r)
+            for (int i = 0; i < 9; ++i)
+                o << 50 + a * (5 + 10 * i) + b * (5 + 10 * (4 - r)) << (i == 8 ? "\n" : " ");
+        dir.write("g.asc", o.str());
+    };
+    for (const auto& [a, b] : {std::pair{0.0, 0.0}, std::pair{0.5, -0.25}}) {
+        INFO("z = 50 + " << a << " (x - 1000) + " << b << " (y - 2000)");
+        grid(a, b);
+        std::string out, err;
+        REQUIRE(run("info --json --materials '" + lib + "' '" + obj + "'", dir, out, err) == 0);
+        const auto j = nlohmann::json::parse(out);
+        const double area = 80.0 * 40.0 * std::sqrt(1 + a * a + b * b);
+        CHECK(j["materials"][0]["area"].get<double>() == Approx(area).epsilon(1e-12));
+        CHECK(j["total_area"].get<double>() == Approx(area).epsilon(1e-12));
+        CHECK(j["bounds"]["min"][0].get<double>() == 1005.0);
+        CHECK(j["bounds"]["max"][0].get<double>() == 1085.0);
+        CHECK(j["bounds"]["min"][1].get<double>() == 2005.0);
+        CHECK(j["bounds"]["max"][1].get<double>() == 2045.0);
+        CHECK(j["bounds"]["min"][2].get<double>() == Approx(50 + std::min(0.0, a) * 80 + std::min(0.0, b) * 40 + 5 * (a + b)));
+        CHECK(j["bounds"]["max"][2].get<double>() == Approx(50 + std::max(0.0, a) * 80 + std::max(0.0, b) * 40 + 5 * (a + b)));
+        CHECK(j["notes"].empty());
+    }
+#endif
 }
 
 TEST_CASE("ararat info: a dem object's raster, its geotransform, CRS and pixel convention", "[reader][cli]") {

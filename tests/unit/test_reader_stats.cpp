@@ -2,7 +2,13 @@
 // Expected values come from closed forms or from quadratures written here, independent of the
 // library's methods (Carlson integrals, singular values, trapezoid rule).
 #include <cmath>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "ararat/core/math.hpp"
 #include "ararat/io/scene_reader.hpp"
@@ -13,6 +19,7 @@
 using namespace ararat;
 using namespace ararat::io;
 using reader_test::parse;
+using reader_test::TempDir;
 
 namespace {
 
@@ -79,17 +86,17 @@ TEST_CASE("stats: counts through nested clones; #define only through clones", "[
         "!{\ng tree\nclone 0 0 0 twig\nclone 5 0 0 Rz 90 twig\nsph 1 1\n!}\n";
     const auto d = parse(text);
     const SceneStats s = compute_scene_stats(d);
-    CHECK(s.stored.triangles == 2);
-    CHECK(s.stored.discs == 1);
+    CHECK(s.stored["triangles"] == 2);
+    CHECK(s.stored["discs"] == 1);
     CHECK(s.clones == 5);
     CHECK(s.definition_groups == 2);
-    CHECK(s.rendered.triangles == 2 * 3 * 2);
-    CHECK(s.rendered.discs == 2);
-    CHECK(s.rendered.spheres == 1);
+    CHECK(s.rendered["triangles"] == 2 * 3 * 2);
+    CHECK(s.rendered["discs"] == 2);
+    CHECK(s.rendered["spheres"] == 1);
     CHECK(s.instanced_clones == 2 + 2 * 3);
     // the same with the exact traversal disabled: per-group reuse gives the same counts
     const SceneStats m = compute_scene_stats(d, 0);
-    CHECK(m.rendered.triangles == 12);
+    CHECK(m.rendered["triangles"] == 12);
     CHECK(m.total_area == Approx(s.total_area).epsilon(1e-12));
 }
 
@@ -172,7 +179,7 @@ TEST_CASE("stats: exact world bounds", "[stats]") {
         CHECK(s.bounds.lo == Vec3d{-1, -1, -0.5});
         CHECK(s.bounds.hi == Vec3d{5.5, 1, 2});
         CHECK(s.unbounded);
-        CHECK(s.rendered.planes == 1);
+        CHECK(s.rendered["planes"] == 1);
     }
     SECTION("#define groups that are never cloned add nothing") {
         const auto s = compute_scene_stats(parse("!{\n#define\nv 0 0 0\nsph 1 1\n!}\n"));
@@ -194,4 +201,135 @@ TEST_CASE("stats: areas by material and description memory", "[stats]") {
     // at least the vertices and triangles themselves
     CHECK(s.memory_bytes >= 3 * sizeof(Vec3d) + 3 * sizeof(TriangleDesc));
     CHECK(s.memory_bytes < 100000);
+}
+
+namespace {
+
+/// An ESRI ASCII grid of z(x, y) at the pixel centres (lower-left corner (xll, yll), square
+/// pixels, the northern row first); NaN heights are written as nodata.
+std::string asc(int nx, int ny, double xll, double yll, double cell,
+                const std::function<double(double, double)>& z) {
+    std::ostringstream o;
+    o.precision(17);
+    o << "ncols " << nx << "\nnrows " << ny << "\nxllcorner " << xll << "\nyllcorner " << yll
+      << "\ncellsize " << cell << "\nNODATA_value -9999\n";
+    for (int r = 0; r < ny; ++r) {
+        for (int i = 0; i < nx; ++i) {
+            const double h = z(xll + (i + 0.5) * cell, yll + (ny - r - 0.5) * cell);
+            o << (i ? " " : "") << (std::isnan(h) ? -9999.0 : h);
+        }
+        o << "\n";
+    }
+    return o.str();
+}
+
+/// The grid as GDAL's reader gives it (io::read_dem_raster: the north-west outer corner,
+/// dy < 0, heights as floats, nodata NaN); these tests link no GDAL.
+DemRaster read_asc(const std::string& path) {
+    std::ifstream in(path);
+    std::string key;
+    double xll = 0, yll = 0, cell = 1, nodata = -9999;
+    DemRaster r;
+    for (int k = 0; k < 6; ++k) {
+        in >> key;
+        if (key == "ncols") in >> r.cols;
+        else if (key == "nrows") in >> r.rows;
+        else if (key == "xllcorner") in >> xll;
+        else if (key == "yllcorner") in >> yll;
+        else if (key == "cellsize") in >> cell;
+        else if (key == "NODATA_value") in >> nodata;
+    }
+    r.x0 = xll, r.y0 = yll + r.rows * cell, r.dx = cell, r.dy = -cell;
+    double h;
+    while (in >> h) r.heights.push_back(h == nodata ? std::numeric_limits<float>::quiet_NaN() : float(h));
+    REQUIRE(r.heights.size() == std::size_t(r.cols) * std::size_t(r.rows));
+    r.georeferenced = true;
+    return r;
+}
+
+SceneStats dem_stats(const TempDir& dir, const std::string& scene, bool with_reader = true) {
+    ReadOptions ro;
+    ro.require_materials = false;
+    const SceneDescription d = read_scene(dir.write("s.obj", scene), ro);
+    SceneStatsOptions o;
+    if (with_reader) o.load_dem = [](const DemDesc& dem) { return read_asc(dem.filename); };
+    return compute_scene_stats(d, o);
+}
+
+}  // namespace
+
+TEST_CASE("stats: a DEM's bounds and area come from its raster when a reader is given", "[stats][dem]") {
+    TempDir dir;
+    // 11 x 6 pixels of 2 m from (100, 200): the surface spans the pixel centres, 20 x 10 m
+    const int nx = 11, ny = 6;
+    const double cell = 2, lo_x = 101, hi_x = 121, lo_y = 201, hi_y = 211, flat_area = 20 * 10;
+    SECTION("flat") {
+        dir.write("g.asc", asc(nx, ny, 100, 200, cell, [](double, double) { return 3.0; }));
+        const SceneStats s = dem_stats(dir, "usemtl soil\ndem -filename g.asc\n");
+        CHECK(s.bounds.lo == Vec3d{lo_x, lo_y, 3});
+        CHECK(s.bounds.hi == Vec3d{hi_x, hi_y, 3});
+        CHECK(material_area(s, "soil") == Approx(flat_area).epsilon(1e-14));
+        CHECK(s.total_area == Approx(flat_area).epsilon(1e-14));
+        CHECK(s.rendered["dems"] == 1);
+        CHECK(s.notes.empty());
+    }
+    SECTION("a tilted plane z = 10 + a x + b y: area sqrt(1 + a^2 + b^2) times its footprint") {
+        const double a = 0.25, b = -0.125;  // binary fractions: the float heights are exact
+        dir.write("g.asc", asc(nx, ny, 100, 200, cell, [&](double x, double y) { return 10 + a * x + b * y; }));
+        const SceneStats s = dem_stats(dir, "usemtl soil\ndem -filename g.asc\n");
+        CHECK(s.bounds.lo.x == lo_x);
+        CHECK(s.bounds.hi.y == hi_y);
+        CHECK(s.bounds.lo.z == Approx(10 + a * lo_x + b * hi_y).epsilon(1e-12));
+        CHECK(s.bounds.hi.z == Approx(10 + a * hi_x + b * lo_y).epsilon(1e-12));
+        CHECK(material_area(s, "soil") == Approx(flat_area * std::sqrt(1 + a * a + b * b)).epsilon(1e-12));
+    }
+    SECTION("placed by -origin and -v, then scaled by 3 and turned by a clone: areas x 9") {
+        dir.write("g.asc", asc(nx, ny, 100, 200, cell, [](double x, double) { return 0.5 * x; }));
+        const std::string dem = "dem -filename g.asc -origin 0 0 5 -v 2\n";
+        const double slope = 2 * 0.5;  // -v 2 of heights 0.5 x: z = 5 + (x + 100)
+        const double area = flat_area * std::sqrt(1 + slope * slope);
+        const SceneStats s = dem_stats(dir, "usemtl soil\n" + dem);
+        // the south-west outer corner moves to (0, 0): pixel centres from (1, 1) to (21, 11)
+        CHECK(s.bounds.lo.x == Approx(1));
+        CHECK(s.bounds.hi.y == Approx(11));
+        CHECK(s.bounds.lo.z == Approx(5 + 2 * 0.5 * 101));
+        CHECK(s.bounds.hi.z == Approx(5 + 2 * 0.5 * 121));
+        CHECK(s.total_area == Approx(area).epsilon(1e-12));
+        const SceneStats c = dem_stats(
+            dir, "!{\n#define\ng d\nusemtl soil\n" + dem + "!}\n!{\ntransformation_matrix scale 3\nclone 0 0 0 Rz 90 d\n!}\n");
+        CHECK(c.rendered["dems"] == 1);
+        CHECK(c.total_area == Approx(9 * area).epsilon(1e-12));
+        CHECK(c.bounds.lo.x == Approx(-3 * 11));  // Rz 90: x = -y
+        CHECK(c.bounds.hi.y == Approx(3 * 21));
+    }
+    SECTION("nodata: the cells around a hole are missing, unless -fill gives it a height") {
+        dir.write("g.asc", asc(nx, ny, 100, 200, cell, [](double x, double y) {
+                      return x == 111 && y == 205 ? std::numeric_limits<double>::quiet_NaN() : 3.0;
+                  }));
+        CHECK(dem_stats(dir, "usemtl soil\ndem -filename g.asc\n").total_area ==
+              Approx(flat_area - 4 * cell * cell).epsilon(1e-14));
+        CHECK(dem_stats(dir, "usemtl soil\ndem -filename g.asc -fill 3\n").total_area ==
+              Approx(flat_area).epsilon(1e-14));
+    }
+    SECTION("without a reader: the (origin, extent) rectangle, no area, and a note") {
+        dir.write("g.asc", asc(nx, ny, 100, 200, cell, [](double, double) { return 3.0; }));
+        const SceneStats s = dem_stats(dir, "usemtl soil\ndem -filename g.asc -origin 1 2 3 -extent 4 5\n", false);
+        CHECK(s.bounds.lo == Vec3d{1, 2, 3});
+        CHECK(s.bounds.hi == Vec3d{5, 7, 3});
+        CHECK(s.total_area == 0);
+        REQUIRE(s.notes.size() == 1);
+        CHECK(s.notes[0].find("DEM areas are not included") == 0);
+    }
+}
+
+TEST_CASE("stats: count kinds by key, in table order", "[stats]") {
+    std::vector<std::string> keys;
+    for (const CountKind& k : count_kinds()) keys.push_back(k.key);
+    CHECK(keys == std::vector<std::string>{"triangles", "discs", "spheres", "cylinders", "closed_cylinders",
+                                           "ellipsoids", "spheroids", "planes", "dems"});
+    const SceneStats s = compute_scene_stats(parse("v 0 0 0\nv 0 0 1\ncyl 1 2 1\nccyl 1 2 1\nccyl 1 2 2\n"));
+    CHECK(s.stored["cylinders"] == 1);
+    CHECK(s.stored["closed_cylinders"] == 2);
+    CHECK(s.rendered.total() == 3);
+    CHECK_THROWS_AS(s.stored["cones"], std::out_of_range);
 }

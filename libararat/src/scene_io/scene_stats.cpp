@@ -1,98 +1,28 @@
 // Scene statistics: counts, bounds and areas through groups and clones (see scene_stats.hpp).
 #include "ararat/io/scene_stats.hpp"
 
+// The primitive types are measured through their traits (scene/primitive_traits.hpp), which
+// this adapter may include although io/ headers may not: they hold the types' geometry.
 #include <algorithm>
+#include <array>
 #include <cmath>
-#include <initializer_list>
+#include <cstddef>
 #include <limits>
+#include <optional>
+#include <stdexcept>
 #include <string>
+#include <string_view>
+#include <tuple>
 #include <utility>
 #include <vector>
 
 #include "ararat/core/math.hpp"
+#include "ararat/core/type_list.hpp"
 #include "ararat/geometry/elliptic.hpp"
+#include "ararat/scene/primitive_traits.hpp"
 
 namespace ararat::io {
 namespace {
-
-/// Eigenvalues of a symmetric 3x3 matrix (cyclic Jacobi).
-std::array<double, 3> sym_eigenvalues(std::array<double, 9> a) {
-    for (int sweep = 0; sweep < 50; ++sweep) {
-        const double off = a[1] * a[1] + a[2] * a[2] + a[5] * a[5];
-        const double diag = a[0] * a[0] + a[4] * a[4] + a[8] * a[8];
-        if (off <= 1e-32 * diag || off == 0) break;
-        for (int p = 0; p < 2; ++p)
-            for (int q = p + 1; q < 3; ++q) {
-                const double apq = a[3 * p + q];
-                if (apq == 0) continue;
-                const double app = a[3 * p + p], aqq = a[3 * q + q];
-                const double theta = (aqq - app) / (2 * apq);
-                const double t =
-                    (theta >= 0 ? 1.0 : -1.0) / (std::abs(theta) + std::sqrt(theta * theta + 1));
-                const double c = 1 / std::sqrt(t * t + 1), s = t * c;
-                for (int k = 0; k < 3; ++k) {  // A <- J^T A J
-                    const double akp = a[3 * k + p], akq = a[3 * k + q];
-                    a[3 * k + p] = c * akp - s * akq;
-                    a[3 * k + q] = s * akp + c * akq;
-                }
-                for (int k = 0; k < 3; ++k) {
-                    const double apk = a[3 * p + k], aqk = a[3 * q + k];
-                    a[3 * p + k] = c * apk - s * aqk;
-                    a[3 * q + k] = s * apk + c * aqk;
-                }
-            }
-    }
-    return {a[0], a[4], a[8]};
-}
-
-/// Area of the ellipsoid {A s : |s| = 1} for a 3x3 (row-major) A: semi-axes are the singular
-/// values of A.
-double image_ellipsoid_area(const std::array<double, 9>& A) {
-    std::array<double, 9> aat{};
-    for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j)
-            for (int k = 0; k < 3; ++k) aat[3 * i + j] += A[3 * i + k] * A[3 * j + k];
-    const auto e = sym_eigenvalues(aat);
-    return ellipsoid_area(std::sqrt(std::max(e[0], 0.0)), std::sqrt(std::max(e[1], 0.0)),
-                          std::sqrt(std::max(e[2], 0.0)));
-}
-
-/// Orthonormal u, v perpendicular to the unit vector n.
-void basis(Vec3d n, Vec3d& u, Vec3d& v) {
-    const Vec3d a = std::abs(n.x) < 0.9 ? Vec3d{1, 0, 0} : Vec3d{0, 1, 0};
-    u = normalize(cross(n, a));
-    v = cross(n, u);
-}
-
-/// Columns (a, b, c) -> row-major matrix.
-std::array<double, 9> from_columns(Vec3d a, Vec3d b, Vec3d c) {
-    return {a.x, b.x, c.x, a.y, b.y, c.y, a.z, b.z, c.z};
-}
-
-/// A linear map M restricted to this module: similarity test and scale.
-struct LinearInfo {
-    bool similarity = true;
-    double scale2 = 1.0;  ///< s^2 when a similarity
-};
-LinearInfo linear_info(const Transform& t) {
-    const Vec3d c0{t.m[0], t.m[3], t.m[6]}, c1{t.m[1], t.m[4], t.m[7]}, c2{t.m[2], t.m[5], t.m[8]};
-    const double s0 = dot(c0, c0), s1 = dot(c1, c1), s2 = dot(c2, c2);
-    const double s = (s0 + s1 + s2) / 3.0, tol = 1e-12 * s;
-    LinearInfo li;
-    li.scale2 = s;
-    li.similarity = std::abs(s0 - s) <= tol && std::abs(s1 - s) <= tol && std::abs(s2 - s) <= tol &&
-                    std::abs(dot(c0, c1)) <= tol && std::abs(dot(c0, c2)) <= tol &&
-                    std::abs(dot(c1, c2)) <= tol;
-    return li;
-}
-
-/// Extent (half-widths per axis) of the ellipse/ellipsoid c + sum_k a_k cos.. (vectors a_k
-/// already mapped): sqrt(sum_k a_k[i]^2).
-Vec3d half_widths(std::initializer_list<Vec3d> axes) {
-    Vec3d h{0, 0, 0};
-    for (const Vec3d& a : axes) h += a * a;
-    return {std::sqrt(h.x), std::sqrt(h.y), std::sqrt(h.z)};
-}
 
 std::uint64_t sat_add(std::uint64_t a, std::uint64_t b) {
     return a > std::numeric_limits<std::uint64_t>::max() - b
@@ -100,7 +30,26 @@ std::uint64_t sat_add(std::uint64_t a, std::uint64_t b) {
                : a + b;
 }
 
-enum PrimType { kTri, kDisc, kSph, kCyl, kEll, kSpheroid, kPlane, kDem, kTypes };
+constexpr std::size_t kTypes = PrimitiveDescs::size;
+
+/// Where the count kinds of each primitive type start in count_kinds(), and how many there are.
+constexpr std::array<std::size_t, kTypes + 1> kind_offsets() {
+    std::array<std::size_t, kTypes + 1> off{};
+    std::size_t k = 0;
+    for_each_type<PrimitiveDescs>([&]<class P>() {
+        off[type_index_v<P, PrimitiveDescs>] = k;
+        k += PrimitiveTraits<P>::counts.size();
+    });
+    off[kTypes] = k;
+    return off;
+}
+constexpr std::array<std::size_t, kTypes + 1> kKindOffset = kind_offsets();
+constexpr std::size_t kKinds = kKindOffset[kTypes];
+
+template <class P>
+constexpr std::size_t kind_of(const P& x) {
+    return kKindOffset[type_index_v<P, PrimitiveDescs>] + PrimitiveTraits<P>::count_kind(x);
+}
 
 /// Everything about one group's own primitives and clones, by group (CSR lists).
 struct Index {
@@ -121,16 +70,12 @@ void build_csr(std::size_t groups, const Vec& prims, std::vector<std::uint32_t>&
 
 class StatsComputer {
 public:
-    explicit StatsComputer(const SceneDescription& d) : d_(d) {
+    StatsComputer(const SceneDescription& d, const SceneStatsOptions& o) : d_(d) {
         const std::size_t G = d.groups.size();
-        build_csr(G, d.triangles, ix_.offset[kTri], ix_.items[kTri]);
-        build_csr(G, d.discs, ix_.offset[kDisc], ix_.items[kDisc]);
-        build_csr(G, d.spheres, ix_.offset[kSph], ix_.items[kSph]);
-        build_csr(G, d.cylinders, ix_.offset[kCyl], ix_.items[kCyl]);
-        build_csr(G, d.ellipsoids, ix_.offset[kEll], ix_.items[kEll]);
-        build_csr(G, d.spheroids, ix_.offset[kSpheroid], ix_.items[kSpheroid]);
-        build_csr(G, d.planes, ix_.offset[kPlane], ix_.items[kPlane]);
-        build_csr(G, d.dems, ix_.offset[kDem], ix_.items[kDem]);
+        for_each_type<PrimitiveDescs>([&]<class P>() {
+            constexpr std::size_t t = type_index_v<P, PrimitiveDescs>;
+            build_csr(G, primitives_of<P>(d), ix_.offset[t], ix_.items[t]);
+        });
         ix_.clone_offset.assign(G + 1, 0);
         for (const auto& c : d.clones) ++ix_.clone_offset[c.group + 1];
         for (std::size_t g = 0; g < G; ++g) ix_.clone_offset[g + 1] += ix_.clone_offset[g];
@@ -140,6 +85,10 @@ public:
             ix_.clone_items[fill[d.clones[i].group]++] = i;
         mat_area_.assign(d.materials.size(), 0.0);
         mat_count_.assign(d.materials.size(), 0);
+        PrimitiveSources src;
+        if (o.load_dem)
+            src.dem_raster = [&](const DemDesc& dem) -> std::optional<DemRaster> { return o.load_dem(dem); };
+        data_.prepare(d, src);
     }
 
     SceneStats run(std::uint64_t budget) {
@@ -154,7 +103,7 @@ public:
         memo_counts();
         const bool root_rendered = !d_.groups.empty() && !d_.groups[0].is_definition;
         if (root_rendered) {
-            s.rendered = content_[0];
+            s.rendered.n.assign(content_.begin(), content_.begin() + std::ptrdiff_t(kKinds));
             s.instanced_clones = clone_content_[0];
         }
         // traversal work: primitives, clone instances and group instances visited
@@ -177,27 +126,52 @@ public:
             s.total_area += m.area;
             s.materials.push_back(std::move(m));
         }
-        if (s.rendered.dems)
-            s.notes.push_back(
-                "DEM areas are not included (the raster is not read here); bounds use their origin "
-                "and extent");
-        if (s.rendered.planes)
-            s.notes.push_back("planes are infinite: not included in bounds or areas");
+        // the caveats of types measured without their data (DEMs without their rasters), then
+        // of the infinite ones
+        for_each_type<PrimitiveDescs>([&]<class P>() {
+            using Traits = PrimitiveTraits<P>;
+            if constexpr (requires { Traits::unmeasured_note; }) {
+                bool missing = false;
+                for (std::uint32_t i = 0; i < primitives_of<P>(d_).size(); ++i)
+                    missing = missing || !Traits::measured(data_.of<P>(i));
+                if (missing && rendered(s, type_index_v<P, PrimitiveDescs>)) s.notes.push_back(Traits::unmeasured_note);
+            }
+        });
+        for_each_type<PrimitiveDescs>([&]<class P>() {
+            using Traits = PrimitiveTraits<P>;
+            if constexpr (Traits::infinite)
+                if (rendered(s, type_index_v<P, PrimitiveDescs>))
+                    s.notes.push_back(std::string(Traits::counts[0].label) +
+                                      " are infinite: not included in bounds or areas");
+        });
         s.memory_bytes = description_memory_bytes(d_);
         return s;
     }
 
 private:
+    /// Whether any primitive of type t is rendered.
+    static bool rendered(const SceneStats& s, std::size_t t) {
+        for (std::size_t k = kKindOffset[t]; k < kKindOffset[t + 1]; ++k)
+            if (s.rendered.n[k]) return true;
+        return false;
+    }
+    bool any_infinite_rendered(const SceneStats& s) const {
+        bool any = false;
+        for_each_type<PrimitiveDescs>([&]<class P>() {
+            if constexpr (PrimitiveTraits<P>::infinite) any = any || rendered(s, type_index_v<P, PrimitiveDescs>);
+        });
+        return any;
+    }
+
     PrimitiveCounts stored_counts() const {
         PrimitiveCounts c;
-        c.triangles = d_.triangles.size();
-        c.discs = d_.discs.size();
-        c.spheres = d_.spheres.size();
-        for (const auto& y : d_.cylinders) (y.capped ? c.closed_cylinders : c.cylinders)++;
-        c.ellipsoids = d_.ellipsoids.size();
-        c.spheroids = d_.spheroids.size();
-        c.planes = d_.planes.size();
-        c.dems = d_.dems.size();
+        for_each_type<PrimitiveDescs>([&]<class P>() {
+            const auto& v = primitives_of<P>(d_);
+            if constexpr (PrimitiveTraits<P>::counts.size() == 1)
+                c.n[kKindOffset[type_index_v<P, PrimitiveDescs>]] = v.size();
+            else
+                for (const P& x : v) ++c.n[kind_of(x)];
+        });
         return c;
     }
 
@@ -233,143 +207,63 @@ private:
         }
     }
 
+    /// Rendered counts of group g's contents: kKinds counts from content_[g * kKinds].
+    std::uint64_t* content(std::uint32_t g) { return content_.data() + std::size_t(g) * kKinds; }
+
     void memo_counts() {
         const std::size_t G = d_.groups.size();
-        content_.assign(G, {});
+        content_.assign(G * kKinds, 0);
         clone_content_.assign(G, 0);
         group_visits_.assign(G, 0);
         for (std::uint32_t g : order_) {
-            PrimitiveCounts c;
-            c.triangles = own(kTri, g);
-            c.discs = own(kDisc, g);
-            c.spheres = own(kSph, g);
-            for (std::uint32_t k = ix_.offset[kCyl][g]; k < ix_.offset[kCyl][g + 1]; ++k)
-                (d_.cylinders[ix_.items[kCyl][k]].capped ? c.closed_cylinders : c.cylinders)++;
-            c.ellipsoids = own(kEll, g);
-            c.spheroids = own(kSpheroid, g);
-            c.planes = own(kPlane, g);
-            c.dems = own(kDem, g);
+            std::uint64_t* c = content(g);
+            for_each_type<PrimitiveDescs>([&]<class P>() {
+                constexpr std::size_t t = type_index_v<P, PrimitiveDescs>;
+                if constexpr (PrimitiveTraits<P>::counts.size() == 1)
+                    c[kKindOffset[t]] = ix_.offset[t][g + 1] - ix_.offset[t][g];
+                else
+                    for (std::uint32_t k = ix_.offset[t][g]; k < ix_.offset[t][g + 1]; ++k)
+                        ++c[kind_of(primitives_of<P>(d_)[ix_.items[t][k]])];
+            });
             std::uint64_t clones = 0, visits = 1;
-            auto add = [&](const PrimitiveCounts& o) {
-                c.triangles = sat_add(c.triangles, o.triangles);
-                c.discs = sat_add(c.discs, o.discs);
-                c.spheres = sat_add(c.spheres, o.spheres);
-                c.cylinders = sat_add(c.cylinders, o.cylinders);
-                c.closed_cylinders = sat_add(c.closed_cylinders, o.closed_cylinders);
-                c.ellipsoids = sat_add(c.ellipsoids, o.ellipsoids);
-                c.spheroids = sat_add(c.spheroids, o.spheroids);
-                c.planes = sat_add(c.planes, o.planes);
-                c.dems = sat_add(c.dems, o.dems);
+            auto add = [&](std::uint32_t o) {
+                const std::uint64_t* oc = content(o);
+                for (std::size_t k = 0; k < kKinds; ++k) c[k] = sat_add(c[k], oc[k]);
             };
             for (std::uint32_t ch : d_.groups[g].children)
                 if (!d_.groups[ch].is_definition) {
-                    add(content_[ch]);
+                    add(ch);
                     clones = sat_add(clones, clone_content_[ch]);
                     visits = sat_add(visits, group_visits_[ch]);
                 }
             for (std::uint32_t k = ix_.clone_offset[g]; k < ix_.clone_offset[g + 1]; ++k) {
                 const std::uint32_t t = d_.clones[ix_.clone_items[k]].target;
-                add(content_[t]);
+                add(t);
                 clones = sat_add(clones, sat_add(1, clone_content_[t]));
                 visits = sat_add(visits, group_visits_[t]);
             }
-            content_[g] = c;
             clone_content_[g] = clones;
             group_visits_[g] = visits;
         }
     }
-    std::uint64_t own(int type, std::uint32_t g) const {
-        return ix_.offset[type][g + 1] - ix_.offset[type][g];
-    }
 
     // ---- per-primitive bounds and areas under T (exact) ----
     void primitives(std::uint32_t g, const Transform& T, Bbox3<double>& box) {
-        const LinearInfo li = linear_info(T);
-        auto P = [&](std::uint32_t v) { return T.apply_point(d_.vertices[v]); };
-        auto V = [&](Vec3d v) { return T.apply_vector(v); };
-        auto credit = [&](const PrimTag& t, double area) {
-            if (t.material < mat_area_.size()) {
-                mat_area_[t.material] += area;
-                mat_count_[t.material] += 1;
-            }
-        };
-        auto ext = [&](Vec3d c, Vec3d h) {
-            box.extend(c - h);
-            box.extend(c + h);
-        };
-        for (std::uint32_t k = ix_.offset[kTri][g]; k < ix_.offset[kTri][g + 1]; ++k) {
-            const TriangleDesc& t = d_.triangles[ix_.items[kTri][k]];
-            const Vec3d a = P(t.v[0]), b = P(t.v[1]), c = P(t.v[2]);
-            box.extend(a);
-            box.extend(b);
-            box.extend(c);
-            credit(t.tag, 0.5 * length(cross(b - a, c - a)));
-        }
-        for (std::uint32_t k = ix_.offset[kDisc][g]; k < ix_.offset[kDisc][g + 1]; ++k) {
-            const DiscDesc& q = d_.discs[ix_.items[kDisc][k]];
-            Vec3d u, v;
-            basis(normalize(d_.vertices[q.normal]), u, v);
-            const Vec3d mu = V(u) * q.radius, mv = V(v) * q.radius;
-            ext(P(q.centre), half_widths({mu, mv}));
-            credit(q.tag, kPi * length(cross(mu, mv)));
-        }
-        for (std::uint32_t k = ix_.offset[kSph][g]; k < ix_.offset[kSph][g + 1]; ++k) {
-            const SphereDesc& q = d_.spheres[ix_.items[kSph][k]];
-            const Vec3d a0 = V({q.radius, 0, 0}), a1 = V({0, q.radius, 0}),
-                        a2 = V({0, 0, q.radius});
-            ext(P(q.centre), half_widths({a0, a1, a2}));
-            credit(q.tag, li.similarity ? 4 * kPi * q.radius * q.radius * li.scale2
-                                        : image_ellipsoid_area(from_columns(a0, a1, a2)));
-        }
-        for (std::uint32_t k = ix_.offset[kCyl][g]; k < ix_.offset[kCyl][g + 1]; ++k) {
-            const CylinderDesc& q = d_.cylinders[ix_.items[kCyl][k]];
-            const Vec3d axis = d_.vertices[q.top] - d_.vertices[q.base];
-            Vec3d u, v;
-            basis(normalize(axis), u, v);
-            const Vec3d mu = V(u) * q.radius, mv = V(v) * q.radius, ma = V(axis);
-            const Vec3d h = half_widths({mu, mv});
-            ext(P(q.base), h);
-            ext(P(q.top), h);
-            double wall;
-            if (li.similarity) {
-                wall = kTwoPi * q.radius * length(axis) * li.scale2;
-            } else {  // periodic trapezoid rule: |dP/dtheta x dP/dh| over the wall
-                const int n = 512;
-                wall = 0;
-                for (int i = 0; i < n; ++i) {
-                    const double th = kTwoPi * i / n;
-                    wall += length(cross(mv * std::cos(th) - mu * std::sin(th), ma));
+        const MeasureFrame f(d_, T);
+        for_each_type<PrimitiveDescs>([&]<class P>() {
+            constexpr std::size_t t = type_index_v<P, PrimitiveDescs>;
+            const auto& list = primitives_of<P>(d_);
+            for (std::uint32_t k = ix_.offset[t][g]; k < ix_.offset[t][g + 1]; ++k) {
+                const std::uint32_t i = ix_.items[t][k];
+                const Measure m = PrimitiveTraits<P>::measure(list[i], f, data_.of<P>(i));
+                box.extend(m.box);
+                const PrimTag& tag = list[i].tag;
+                if (tag.material < mat_area_.size()) {
+                    mat_area_[tag.material] += m.area;
+                    mat_count_[tag.material] += 1;
                 }
-                wall *= kTwoPi / n;
             }
-            const double caps = q.capped ? 2 * kPi * length(cross(mu, mv)) : 0.0;
-            credit(q.tag, wall + caps);
-        }
-        for (std::uint32_t k = ix_.offset[kEll][g]; k < ix_.offset[kEll][g + 1]; ++k) {
-            const EllipsoidDesc& q = d_.ellipsoids[ix_.items[kEll][k]];
-            const Vec3d a0 = V({q.semi_axes.x, 0, 0}), a1 = V({0, q.semi_axes.y, 0}),
-                        a2 = V({0, 0, q.semi_axes.z});
-            ext(P(q.base) + V({0, 0, q.semi_axes.z}), half_widths({a0, a1, a2}));
-            credit(q.tag, image_ellipsoid_area(from_columns(a0, a1, a2)));
-        }
-        for (std::uint32_t k = ix_.offset[kSpheroid][g]; k < ix_.offset[kSpheroid][g + 1]; ++k) {
-            const SpheroidDesc& q = d_.spheroids[ix_.items[kSpheroid][k]];
-            const Vec3d b = d_.vertices[q.base], t = d_.vertices[q.tip];
-            const Vec3d half = (t - b) * 0.5;
-            Vec3d u, v;
-            basis(normalize(half), u, v);
-            const Vec3d a0 = V(u) * q.radius, a1 = V(v) * q.radius, a2 = V(half);
-            ext(T.apply_point((b + t) * 0.5), half_widths({a0, a1, a2}));
-            credit(q.tag, image_ellipsoid_area(from_columns(a0, a1, a2)));
-        }
-        for (std::uint32_t k = ix_.offset[kPlane][g]; k < ix_.offset[kPlane][g + 1]; ++k)
-            credit(d_.planes[ix_.items[kPlane][k]].tag, 0.0);
-        for (std::uint32_t k = ix_.offset[kDem][g]; k < ix_.offset[kDem][g + 1]; ++k) {
-            const DemDesc& q = d_.dems[ix_.items[kDem][k]];
-            box.extend(T.apply_point(q.origin));
-            box.extend(T.apply_point(q.origin + Vec3d{q.extent_x, q.extent_y, 0}));
-            credit(q.tag, 0.0);
-        }
+        });
     }
 
     /// Instance by instance (explicit stack: no recursion however deep the nesting).
@@ -387,7 +281,7 @@ private:
                 st.push_back({c.target, T * c.transform});
             }
         }
-        s.unbounded = s.rendered.planes > 0;
+        s.unbounded = any_infinite_rendered(s);
     }
 
     /// Per-group results reused: each group's own primitives once in its parent's frame.
@@ -410,7 +304,7 @@ private:
             primitives(g, T, box);
             auto merge = [&](const Memo& o, const Transform& X, std::uint64_t) {
                 box.extend(X.apply_box(o.box));
-                const LinearInfo li = linear_info(X);
+                const detail::LinearInfo li = detail::linear_info(X);
                 const double f =
                     li.similarity ? li.scale2 : std::pow(std::abs(X.determinant()), 2.0 / 3.0);
                 for (const auto& [m, a] : o.area) mat_area_[m] += a * f;
@@ -434,13 +328,14 @@ private:
         for (const auto& [m, a] : memo[0].area) mat_area_[m] = a;
         for (const auto& [m, n] : memo[0].count) mat_count_[m] = n;
         s.bounds = memo[0].box;
-        s.unbounded = s.rendered.planes > 0;
+        s.unbounded = any_infinite_rendered(s);
     }
 
     const SceneDescription& d_;
     Index ix_;
+    PrimitiveData data_;
     std::vector<std::uint32_t> order_;
-    std::vector<PrimitiveCounts> content_;
+    std::vector<std::uint64_t> content_;  ///< kKinds rendered counts per group
     std::vector<std::uint64_t> clone_content_;
     std::vector<std::uint64_t> group_visits_;  ///< group instances visited when rendering g
     std::vector<double> mat_area_;
@@ -458,7 +353,7 @@ std::size_t str_bytes(const std::string& s) { return s.capacity() > 15 ? s.capac
 
 double ellipsoid_area(double a, double b, double c) {
     if (!(a > 0 && b > 0 && c > 0)) return 0.0;
-    return detail::ellipsoid_area(a, b, c);  // Carlson R_G (geometry/elliptic.hpp)
+    return ararat::detail::ellipsoid_area(a, b, c);  // Carlson R_G (geometry/elliptic.hpp)
 }
 
 const char* material_kind_name(MaterialDesc::Kind k) {
@@ -496,17 +391,39 @@ std::size_t description_memory_bytes(const SceneDescription& d) {
         for (const auto& [k, v] : m.params) n += str_bytes(k) + str_bytes(v);
         for (const auto& e : m.dn_materials) n += str_bytes(e.second);
     }
-    n += vec_bytes(d.triangles) + vec_bytes(d.discs) + vec_bytes(d.spheres) +
-         vec_bytes(d.cylinders) + vec_bytes(d.ellipsoids) + vec_bytes(d.spheroids) +
-         vec_bytes(d.planes) + vec_bytes(d.dems);
+    for_each_primitive_list(d, [&](const auto& list) { n += vec_bytes(list); });
     for (const auto& m : d.dems) n += str_bytes(m.filename);
     n += vec_bytes(d.vertex_normals) + vec_bytes(d.vertex_uv) + vec_bytes(d.warnings);
     for (const auto& w : d.warnings) n += str_bytes(w);
     return n;
 }
 
+const std::vector<CountKind>& count_kinds() {
+    static const std::vector<CountKind> kinds = [] {
+        std::vector<CountKind> k;
+        for_each_type<PrimitiveDescs>([&]<class P>() {
+            for (const PrimitiveCount& c : PrimitiveTraits<P>::counts) k.push_back({c.key, c.label});
+        });
+        return k;
+    }();
+    return kinds;
+}
+
+std::uint64_t PrimitiveCounts::operator[](std::string_view key) const {
+    const auto& kinds = count_kinds();
+    for (std::size_t k = 0; k < kinds.size(); ++k)
+        if (key == kinds[k].key) return k < n.size() ? n[k] : 0;
+    throw std::out_of_range("no primitive count '" + std::string(key) + "'");
+}
+
+SceneStats compute_scene_stats(const SceneDescription& scene, const SceneStatsOptions& options) {
+    return StatsComputer(scene, options).run(options.exact_budget);
+}
+
 SceneStats compute_scene_stats(const SceneDescription& scene, std::uint64_t exact_budget) {
-    return StatsComputer(scene).run(exact_budget);
+    SceneStatsOptions o;
+    o.exact_budget = exact_budget;
+    return compute_scene_stats(scene, o);
 }
 
 }  // namespace ararat::io

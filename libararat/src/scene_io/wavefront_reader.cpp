@@ -777,14 +777,9 @@ std::vector<char> materials_used_by_primitives(const SceneDescription& d) {
     auto mark = [&](const PrimTag& t) {
         if (t.material < nm) used[t.material] = 1;
     };
-    for (const auto& p : d.triangles) mark(p.tag);
-    for (const auto& p : d.discs) mark(p.tag);
-    for (const auto& p : d.spheres) mark(p.tag);
-    for (const auto& p : d.cylinders) mark(p.tag);
-    for (const auto& p : d.ellipsoids) mark(p.tag);
-    for (const auto& p : d.spheroids) mark(p.tag);
-    for (const auto& p : d.planes) mark(p.tag);
-    for (const auto& p : d.dems) mark(p.tag);
+    for_each_primitive_list(d, [&](const auto& list) {
+        for (const auto& p : list) mark(p.tag);
+    });
     return used;
 }
 

@@ -12,13 +12,20 @@
 /// factor |M u x M v|; spheres, ellipsoids and spheroids as the image ellipsoid (semi-axes from
 /// the singular values) with the surface area 4 pi abc R_G(a^-2, b^-2, c^-2) (Carlson's
 /// symmetric elliptic integral, computed by duplication to ~1e-15); open cylinder walls under a
-/// non-similarity transform by a periodic trapezoid rule (spectrally accurate). Planes (infinite)
-/// and DEMs (the raster is not read here) have no area; planes are left out of the bounds and a
-/// DEM contributes its (origin, extent) rectangle at the origin height.
+/// non-similarity transform by a periodic trapezoid rule (spectrally accurate). A DEM whose
+/// raster SceneStatsOptions::load_dem reads counts as its triangulated surface (sum of its
+/// triangles' areas, in double; bounds: its box, scene/dem.hpp's dem_box, transformed);
+/// without a reader it has no area and contributes its (origin, extent) rectangle at the origin
+/// height. Planes (infinite) have no area and are left out of the bounds.
+///
+/// Every primitive type is measured and counted through its traits (scene/primitive_traits.hpp,
+/// used by the implementation): nothing here names one.
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "ararat/core/bbox.hpp"
@@ -26,13 +33,26 @@
 
 namespace ararat::io {
 
-/// Counts per primitive type (a closed cylinder `ccyl` is counted apart from an open `cyl`).
+/// One kind of primitive count: its JSON key ("triangles", "closed_cylinders", ...) and its
+/// label in `ararat info`'s table ("triangles", "closed cylinders", ...).
+struct CountKind {
+    const char* key;
+    const char* label;
+};
+
+/// Every kind of count, in table order: triangles, discs, spheres, cylinders, closed cylinders
+/// (a `ccyl` is counted apart from an open `cyl`), ellipsoids, spheroids, planes, dems.
+const std::vector<CountKind>& count_kinds();
+
+/// Counts per kind of count_kinds().
 struct PrimitiveCounts {
-    std::uint64_t triangles = 0, discs = 0, spheres = 0, cylinders = 0, closed_cylinders = 0,
-                  ellipsoids = 0, spheroids = 0, planes = 0, dems = 0;
+    std::vector<std::uint64_t> n = std::vector<std::uint64_t>(count_kinds().size(), 0);
+    /// The count of the kind with JSON key `key`; throws std::out_of_range for an unknown key.
+    std::uint64_t operator[](std::string_view key) const;
     std::uint64_t total() const {
-        return triangles + discs + spheres + cylinders + closed_cylinders + ellipsoids + spheroids +
-               planes + dems;
+        std::uint64_t t = 0;
+        for (const std::uint64_t c : n) t += c;
+        return t;
     }
 };
 
@@ -57,10 +77,19 @@ struct SceneStats {
     std::vector<std::string> notes;        ///< caveats (DEM areas unknown, approximations...)
 };
 
-/// Computes the statistics. Rendering is traversed instance by instance (exact) while the
-/// rendered primitive count is below `exact_budget`; above it, per-group results are reused
-/// (bounds then conservative boxes of boxes, areas scaled by |det M|^(2/3) under clones that
-/// are not similarities; a note says so).
+struct SceneStatsOptions {
+    /// Rendering is traversed instance by instance (exact) while the rendered primitive count is
+    /// below this; above it, per-group results are reused (bounds then conservative boxes of
+    /// boxes, areas scaled by |det M|^(2/3) under clones that are not similarities; a note says so).
+    std::uint64_t exact_budget = 20'000'000;
+    /// Reads the raster of a `dem` object (io::read_dem_raster), for the DEM's true bounds and
+    /// area; its exceptions propagate. Without it, see the file comment.
+    std::function<DemRaster(const DemDesc&)> load_dem;
+};
+
+/// Computes the statistics (SceneStatsOptions says how).
+SceneStats compute_scene_stats(const SceneDescription& scene, const SceneStatsOptions& options);
+/// The same without a raster reader.
 SceneStats compute_scene_stats(const SceneDescription& scene,
                                std::uint64_t exact_budget = 20'000'000);
 
