@@ -5,6 +5,11 @@
 /// calls; the hierarchy stores PrimRefs and calls back here. Planes (infinite) are not part of
 /// the set: the scene keeps them outside the hierarchy.
 ///
+/// The types are listed once, in Primitives (in PrimType order); the vectors, add, count,
+/// reserve and memory_bytes follow from the list. visit's switch, the traversal's dispatch, is
+/// written out: a new type adds its PrimType, its list entry and its case there (the compiler's
+/// -Wswitch names a missing one).
+///
 /// Height fields (DEMs, geometry/height_field.hpp) are primitives like the others, one per
 /// `dem` object, each with its own min-max hierarchy under one leaf of the scene's; they are
 /// held through shared pointers (a 4096^2 DEM is 100 MB: copies of a set share them).
@@ -15,12 +20,14 @@
 #include <limits>
 #include <memory>
 #include <stdexcept>
+#include <tuple>
 #include <type_traits>
 #include <utility>
 #include <vector>
 
 #include "ararat/core/bbox.hpp"
 #include "ararat/core/ray.hpp"
+#include "ararat/core/type_list.hpp"
 #include "ararat/core/vec.hpp"
 #include "ararat/geometry/cylinder.hpp"
 #include "ararat/geometry/disc.hpp"
@@ -34,7 +41,25 @@
 namespace ararat {
 
 enum class PrimType : std::uint8_t { triangle, disc, sphere, cylinder, ellipsoid, spheroid, height_field };
-inline constexpr int kPrimTypeCount = 7;
+/// The bounded primitive types, PrimType(k) the k-th.
+using Primitives = TypeList<Triangle, Disc, Sphere, Cylinder, Ellipsoid, Spheroid, HeightField>;
+inline constexpr int kPrimTypeCount = int(Primitives::size);
+static_assert(kPrimTypeCount <= 8, "PrimRef holds the type in 3 bits");
+
+/// The PrimType of primitive type P.
+template <class P>
+inline constexpr PrimType prim_type_of = PrimType(type_index_v<P, Primitives>);
+
+/// How a PrimitiveSet holds a P: by value; a height field through a shared pointer (a 4096^2
+/// DEM is 100 MB: copies of a set share it).
+template <class P>
+struct PrimitiveStorage {
+    using type = P;
+};
+template <>
+struct PrimitiveStorage<HeightField> {
+    using type = std::shared_ptr<const HeightField>;
+};
 
 /// The material index of a primitive (a data member, or an accessor for height fields).
 template <class P>
@@ -69,15 +94,15 @@ public:
     auto visit(PrimRef p, F&& f) const -> decltype(f(std::declval<const Triangle&>())) {
         const std::uint32_t i = p.index();
         switch (p.type()) {
-            case PrimType::triangle: return f(triangles_[i]);
-            case PrimType::disc: return f(discs_[i]);
-            case PrimType::sphere: return f(spheres_[i]);
-            case PrimType::cylinder: return f(cylinders_[i]);
-            case PrimType::ellipsoid: return f(ellipsoids_[i]);
-            case PrimType::height_field: return f(*height_fields_[i]);
+            case PrimType::triangle: return f(list<Triangle>()[i]);
+            case PrimType::disc: return f(list<Disc>()[i]);
+            case PrimType::sphere: return f(list<Sphere>()[i]);
+            case PrimType::cylinder: return f(list<Cylinder>()[i]);
+            case PrimType::ellipsoid: return f(list<Ellipsoid>()[i]);
+            case PrimType::height_field: return f(*list<HeightField>()[i]);
             case PrimType::spheroid: break;
         }
-        return f(spheroids_[i]);
+        return f(list<Spheroid>()[i]);
     }
 
     PrimRef add(const Triangle& p) { return add(p, nullptr, nullptr); }
@@ -89,12 +114,12 @@ public:
     /// the (u,v) are then the barycentrics). Either table is stored only once some triangle
     /// has it.
     PrimRef add(const Triangle& p, const std::array<Vec3r, 3>* vertex_normals, const std::array<Vec2r, 3>* vertex_uv) {
-        if (vertex_normals && triangle_normals_.empty()) triangle_normals_.assign(triangles_.size(), kNoNormals);
+        if (vertex_normals && triangle_normals_.empty()) triangle_normals_.assign(list<Triangle>().size(), kNoNormals);
         if (vertex_normals || !triangle_normals_.empty())
             triangle_normals_.push_back(vertex_normals ? *vertex_normals : kNoNormals);
-        if (vertex_uv && triangle_uv_.empty()) triangle_uv_.assign(triangles_.size(), no_uv());
+        if (vertex_uv && triangle_uv_.empty()) triangle_uv_.assign(list<Triangle>().size(), no_uv());
         if (vertex_uv || !triangle_uv_.empty()) triangle_uv_.push_back(vertex_uv ? *vertex_uv : no_uv());
-        return push(triangles_, p, PrimType::triangle);
+        return push(list_of<Triangle>(), p, PrimType::triangle);
     }
     /// Per-vertex normals / (u,v) of triangle i, or nullptr.
     const std::array<Vec3r, 3>* triangle_normals(std::uint32_t i) const {
@@ -103,23 +128,24 @@ public:
     const std::array<Vec2r, 3>* triangle_uv(std::uint32_t i) const {
         return !triangle_uv_.empty() && !std::isnan(triangle_uv_[i][0].x) ? &triangle_uv_[i] : nullptr;
     }
-    PrimRef add(const Disc& p) { return push(discs_, p, PrimType::disc); }
-    PrimRef add(const Sphere& p) { return push(spheres_, p, PrimType::sphere); }
-    PrimRef add(const Cylinder& p) { return push(cylinders_, p, PrimType::cylinder); }
-    PrimRef add(const Ellipsoid& p) { return push(ellipsoids_, p, PrimType::ellipsoid); }
-    PrimRef add(const Spheroid& p) { return push(spheroids_, p, PrimType::spheroid); }
+    /// Any other primitive held by value (a disc, sphere, ...).
+    template <class P>
+        requires(!std::is_same_v<P, Triangle> && std::is_same_v<typename PrimitiveStorage<P>::type, P>)
+    PrimRef add(const P& p) {
+        return push(list_of<P>(), p, prim_type_of<P>);
+    }
     /// A height field, shared (not copied).
     PrimRef add(std::shared_ptr<const HeightField> p) {
         if (!p) throw std::invalid_argument("PrimitiveSet::add: null height field");
-        return push(height_fields_, std::move(p), PrimType::height_field);
+        return push(list_of<HeightField>(), std::move(p), PrimType::height_field);
     }
     /// Primitive r of `from` appended to this set, with its per-vertex data (triangles) and
     /// sharing its height field.
     PrimRef append(const PrimitiveSet& from, PrimRef r) {
         const std::uint32_t i = r.index();
         switch (r.type()) {
-            case PrimType::triangle: return add(from.triangles_[i], from.triangle_normals(i), from.triangle_uv(i));
-            case PrimType::height_field: return add(from.height_fields_[i]);
+            case PrimType::triangle: return add(from.list<Triangle>()[i], from.triangle_normals(i), from.triangle_uv(i));
+            case PrimType::height_field: return add(from.list<HeightField>()[i]);
             default: return from.visit(r, [&](const auto& prim) -> PrimRef {
                 if constexpr (std::is_same_v<std::decay_t<decltype(prim)>, HeightField>) return PrimRef{};
                 else return add(prim);
@@ -156,7 +182,7 @@ public:
             const std::uint32_t i = p.index();
             const auto* n = triangle_normals(i);
             const auto* uv = triangle_uv(i);
-            return triangles_[i].surface(r, hit, n ? n->data() : nullptr, uv ? uv->data() : nullptr);
+            return list<Triangle>()[i].surface(r, hit, n ? n->data() : nullptr, uv ? uv->data() : nullptr);
         }
         return visit(p, [&](const auto& prim) { return prim.surface(r, hit); });
     }
@@ -169,50 +195,47 @@ public:
     }
     /// Bytes held by the arrays (capacity, not size).
     std::size_t memory_bytes() const {
-        return bytes(triangles_) + bytes(triangle_normals_) + bytes(triangle_uv_) + bytes(discs_) + bytes(spheres_) +
-               bytes(cylinders_) + bytes(ellipsoids_) + bytes(spheroids_) + bytes(refs_) + height_field_bytes();
+        std::size_t n = bytes(triangle_normals_) + bytes(triangle_uv_) + bytes(refs_) + height_field_bytes();
+        for_each_type<Primitives>([&]<class P>() {
+            if constexpr (!std::is_same_v<P, HeightField>) n += bytes(list<P>());
+        });
+        return n;
     }
     /// Bytes held by the height fields (heights, coordinates and their hierarchies).
     std::size_t height_field_bytes() const {
-        std::size_t n = bytes(height_fields_);
-        for (const auto& h : height_fields_) n += sizeof(HeightField) + h->memory_bytes();
+        std::size_t n = bytes(list<HeightField>());
+        for (const auto& h : list<HeightField>()) n += sizeof(HeightField) + h->memory_bytes();
         return n;
     }
     /// Number of primitives of one type.
     std::size_t count(PrimType t) const {
-        switch (t) {
-            case PrimType::triangle: return triangles_.size();
-            case PrimType::disc: return discs_.size();
-            case PrimType::sphere: return spheres_.size();
-            case PrimType::cylinder: return cylinders_.size();
-            case PrimType::ellipsoid: return ellipsoids_.size();
-            case PrimType::spheroid: return spheroids_.size();
-            case PrimType::height_field: return height_fields_.size();
-        }
-        return 0;
+        std::size_t n = 0;
+        for_each_type<Primitives>([&]<class P>() {
+            if (t == prim_type_of<P>) n = list<P>().size();
+        });
+        return n;
     }
     void reserve(PrimType t, std::size_t n) {
-        switch (t) {
-            case PrimType::triangle: triangles_.reserve(n); break;
-            case PrimType::disc: discs_.reserve(n); break;
-            case PrimType::sphere: spheres_.reserve(n); break;
-            case PrimType::cylinder: cylinders_.reserve(n); break;
-            case PrimType::ellipsoid: ellipsoids_.reserve(n); break;
-            case PrimType::spheroid: spheroids_.reserve(n); break;
-            case PrimType::height_field: height_fields_.reserve(n); break;
-        }
+        for_each_type<Primitives>([&]<class P>() {
+            if (t == prim_type_of<P>) list_of<P>().reserve(n);
+        });
     }
 
-    const std::vector<Triangle>& triangles() const { return triangles_; }
+    /// The primitives of type P, in the order added (height fields as shared pointers).
+    template <class P>
+    const std::vector<typename PrimitiveStorage<P>::type>& list() const {
+        return std::get<type_index_v<P, Primitives>>(lists_);
+    }
+    const std::vector<Triangle>& triangles() const { return list<Triangle>(); }
     /// Per-triangle vertex normals: empty if no triangle has any; otherwise one entry per
     /// triangle, all-zero for triangles without normals.
     const std::vector<std::array<Vec3r, 3>>& triangle_normals() const { return triangle_normals_; }
-    const std::vector<Disc>& discs() const { return discs_; }
-    const std::vector<Sphere>& spheres() const { return spheres_; }
-    const std::vector<Cylinder>& cylinders() const { return cylinders_; }
-    const std::vector<Ellipsoid>& ellipsoids() const { return ellipsoids_; }
-    const std::vector<Spheroid>& spheroids() const { return spheroids_; }
-    const std::vector<std::shared_ptr<const HeightField>>& height_fields() const { return height_fields_; }
+    const std::vector<Disc>& discs() const { return list<Disc>(); }
+    const std::vector<Sphere>& spheres() const { return list<Sphere>(); }
+    const std::vector<Cylinder>& cylinders() const { return list<Cylinder>(); }
+    const std::vector<Ellipsoid>& ellipsoids() const { return list<Ellipsoid>(); }
+    const std::vector<Spheroid>& spheroids() const { return list<Spheroid>(); }
+    const std::vector<std::shared_ptr<const HeightField>>& height_fields() const { return list<HeightField>(); }
 
 private:
     static constexpr std::array<Vec3r, 3> kNoNormals{};
@@ -232,16 +255,20 @@ private:
     }
     template <class T>
     static std::size_t bytes(const std::vector<T>& v) { return v.capacity() * sizeof(T); }
+    template <class P>
+    std::vector<typename PrimitiveStorage<P>::type>& list_of() {
+        return std::get<type_index_v<P, Primitives>>(lists_);
+    }
+    template <class L>
+    struct Lists;
+    template <class... P>
+    struct Lists<TypeList<P...>> {
+        using type = std::tuple<std::vector<typename PrimitiveStorage<P>::type>...>;
+    };
 
-    std::vector<Triangle> triangles_;
+    typename Lists<Primitives>::type lists_;  ///< one vector per type of Primitives
     std::vector<std::array<Vec3r, 3>> triangle_normals_;
     std::vector<std::array<Vec2r, 3>> triangle_uv_;  ///< NaN first u: none (barycentric uv)
-    std::vector<Disc> discs_;
-    std::vector<Sphere> spheres_;
-    std::vector<Cylinder> cylinders_;
-    std::vector<Ellipsoid> ellipsoids_;
-    std::vector<Spheroid> spheroids_;
-    std::vector<std::shared_ptr<const HeightField>> height_fields_;
     std::vector<PrimRef> refs_;
 };
 
