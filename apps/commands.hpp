@@ -18,6 +18,7 @@ using Action = std::function<int()>;
 Action add_bench(CLI::App& app, const GlobalOptions& g);  ///< `ararat bench` (apps/cmd_bench.cpp)
 Action add_info(CLI::App& app, const GlobalOptions& g);  ///< `ararat info` (apps/cmd_info.cpp)
 Action add_render(CLI::App& app, const GlobalOptions& g);  ///< `ararat render` (apps/cmd_render.cpp)
+Action add_dem_check(CLI::App& app, const GlobalOptions& g);  ///< `ararat dem-check` (apps/cmd_dem_check.cpp)
 
 
 /// True when stderr is an interactive terminal (progress bars are drawn only then).

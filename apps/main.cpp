@@ -38,6 +38,7 @@ int main(int argc, char** argv) {
     add("render", "run a job file (TOML): radiance images, BRF, albedo, with standard errors", add_render);
     add("bench", "benchmark the acceleration structure (build, memory, rays/s; JSON lines)", add_bench);
     add("info", "counts, bounds, areas by material and memory of a scene file", add_info);
+    add("dem-check", "check the height-field primitive on a DEM raster against CGAL (exact)", add_dem_check);
 
     try {
         app.parse(argc, argv);
