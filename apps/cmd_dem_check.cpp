@@ -43,7 +43,7 @@ nlohmann::json counts_json(const tools::DemCheckCounts& c) {
             {"wrong_hits_behind", c.wrong_hits_behind},
             {"double_hits", c.double_hits},
             {"in_plane", c.in_plane},
-            {"near_origin", c.near_origin},
+            {"origin_near_plane", c.origin_near_plane},
             {"touches", c.touches},
             {"rim", c.rim},
             {"max_height_error", c.max_height_error},

@@ -374,16 +374,14 @@ struct Reference {
         return out;
     }
 
-    /// Whether p is within tol of face f's plane, and within the face's diameter of the face:
-    /// which side of the plane p is on is then decided by rounding, and with it whether a ray
-    /// from p hits f (a ray along the plane meets it anywhere on the face).
+    /// Whether p is within tol of face f's plane: which side of the plane p is on is then decided
+    /// by rounding, and with it whether a ray from p crosses the plane (for a grazing ray,
+    /// anywhere far along it; the watertight test's rounding bound on t grows the same way).
     static bool near_plane(const K::Point_3& p, FaceHandle f, double tol) {
         const K::Point_3 &a = f->vertex(0)->point(), &b = f->vertex(1)->point(), &c = f->vertex(2)->point();
         const K::Vector_3 n = CGAL::cross_product(b - a, c - a);
         const double n2 = n.squared_length();
-        if (!(n2 > 0) || CGAL::square(n * (p - a)) > tol * tol * n2) return false;
-        const double diam2 = std::max({CGAL::squared_distance(a, b), CGAL::squared_distance(b, c), CGAL::squared_distance(c, a)});
-        return CGAL::to_double(CGAL::squared_distance(p, K::Triangle_3(a, b, c))) <= diam2;
+        return n2 > 0 && CGAL::square(n * (p - a)) <= tol * tol * n2;
     }
 
     /// Which side of the surface q is on: +1 above, -1 below (exact orientation against the
@@ -691,19 +689,20 @@ struct Checker {
             ++k.our_hits;
         }
         // Features of the exact answer smaller than tol are decided by rounding, so CGAL's first
-        // hits are skipped while they are (a) on a face whose plane the origin is within tol of
-        // (near the face): whether the ray starts above or below it is a matter of rounding, and
-        // the watertight test refuses t within its rounding of 0; or, for a cluster of hits each within tol of the next,
+        // hits are skipped while they are (a) on a face whose plane the origin is within tol of:
+        // whether the ray starts above or below it is a matter of rounding, and the watertight
+        // test refuses t within its rounding of 0 (far along a grazing ray); or, for a cluster of hits each within tol of the next,
         // (b) a touch: the ray leaves the cluster on the side it came from; or (c) on the rim:
         // within tol of the surface's boundary, where a ray may pass just inside or just outside.
         // The first other cluster holds the hit to compare with; a hit of ours at any skipped
         // one, or anywhere in that cluster, agrees.
         const std::vector<Reference::Hit> ex = ref.hits(r, tol, candidates);
         std::size_t first = 0, last = 0;  // the cluster compared with: ex[first..last]
-        bool near_origin = false, touched = false, rim = false;
+        bool origin_near_plane = false, touched = false, rim = false;
         while (first < ex.size()) {
+            if (ex[first].in_plane) break;  // (its origin is in the plane too: reported as in plane)
             if (ex[first].marginal) {
-                near_origin = true;
+                origin_near_plane = true;
                 ++first;
                 continue;
             }
@@ -725,7 +724,7 @@ struct Checker {
             }
             first = last + 1;
         }
-        k.near_origin += near_origin;
+        k.origin_near_plane += origin_near_plane;
         k.touches += touched;
         k.rim += rim;
         const Reference::Hit* e = first < ex.size() ? &ex[first] : nullptr;
@@ -802,7 +801,7 @@ void add(DemCheckCounts& to, const DemCheckCounts& c) {
     to.wrong_hits_behind += c.wrong_hits_behind;
     to.double_hits += c.double_hits;
     to.in_plane += c.in_plane;
-    to.near_origin += c.near_origin;
+    to.origin_near_plane += c.origin_near_plane;
     to.touches += c.touches;
     to.max_height_error = std::max(to.max_height_error, c.max_height_error);
     to.max_point_error = std::max(to.max_point_error, c.max_point_error);
@@ -949,8 +948,8 @@ std::string format_dem_check(const DemCheckReport& r, const std::string& label) 
     };
     for (std::size_t c = 0; c < kRayClassCount; ++c) row(ray_class_name(RayClass(c)), r.classes[c]);
     row("total", r.total);
-    o << "skipped       CGAL hits of " << r.total.near_origin << " rays on faces within tol of the origin, "
-      << r.total.touches << " rays at touches (no crossing), " << r.total.rim << " rays within tol of the rim\n";
+    o << "skipped       CGAL hits of " << r.total.origin_near_plane << " rays whose origin is within tol of the face's plane, "
+      << r.total.touches << " at touches (no crossing), " << r.total.rim << " within tol of the rim\n";
     o << std::setprecision(3) << "max errors    height " << r.total.max_height_error << ", point " << r.total.max_point_error
       << ", t relative " << r.total.max_t_rel_error << " (where both hit); CGAL's point within "
       << r.total.max_tol_fraction << " tol of our triangle (agreeing hits)\n";

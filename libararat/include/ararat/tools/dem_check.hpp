@@ -55,9 +55,10 @@
 /// origin| on any axis): the watertight test decides from coordinates relative to the origin
 /// rounded to Real, and the HeightField's traversal pads by the same amount. Features of CGAL's
 /// answer smaller than tol are decided by rounding, so CGAL's first hits are skipped while they
-/// are: near the origin (the origin within tol of the face's plane and within the face's
-/// diameter of the face: whether the ray starts above or below it is rounding, and the
-/// watertight test refuses t within its rounding of 0; counted in near_origin); touches (a
+/// are: on a face whose plane the origin is within tol of (whether the ray starts above or below
+/// the plane is rounding, and the watertight test refuses t within its rounding bound of 0,
+/// which along a grazing ray reaches far: a ray 2.3e-4 above a flat patch at a slope of 1e-5
+/// is refused up to t = 77 while the crossing is at t = 23; origin_near_plane); touches (a
 /// cluster of hits, each within tol of the next, that the ray leaves on the side of the surface
 /// it came from, decided by exact orientation: a peak vertex or ridge edge grazed, or a dip into
 /// the surface shorter than tol; touches); at the rim (within tol of the surface's boundary, the
@@ -153,7 +154,7 @@ struct DemCheckCounts {
     std::size_t wrong_hits_behind = 0;    ///< of wrong_hits: ours beyond CGAL's first hit
     std::size_t double_hits = 0;          ///< re-launched rays that re-hit their first hit
     std::size_t in_plane = 0;             ///< CGAL's first intersection is a segment (not compared)
-    std::size_t near_origin = 0;          ///< rays with CGAL hits skipped: the origin near their face's plane
+    std::size_t origin_near_plane = 0;    ///< rays with CGAL hits skipped: the origin within tol of their plane
     std::size_t touches = 0;              ///< rays with CGAL hits skipped: touches (no crossing)
     std::size_t rim = 0;                  ///< rays with CGAL hits skipped: within tol of the rim
     double max_height_error = 0;          ///< max |p.z - p_cgal.z| (agreeing and wrong hits)
