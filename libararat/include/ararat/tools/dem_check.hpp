@@ -24,8 +24,9 @@
 /// wide), summed with compensated summation (cgal_area_uncertainty bounds the result's relative
 /// error, ~4e-16). The tolerance is the a-priori bound on area()'s own rounding
 /// (DemCheckReport::area_tolerance, ~3.5e-13 for 1024 x 1024), not an arbitrary epsilon: one
-/// missing cell of a 1024 x 1024 DEM changes the area by ~5e-7, and one height one float ulp off
-/// in a 64 x 64 DEM by ~1e-11, so a bound of 1e-6 would see neither.
+/// missing cell of a 1024 x 1024 DEM changes the area by about one part in 1e6 (1 / 1046529 for
+/// equal cells), and one height one float ulp off in the tests' rough 64 x 64 DEM by 4.2e-12, so
+/// a bound of 1e-6 would see neither.
 ///
 /// **Rays.** An AABB tree over CGAL's surface faces (CGAL::AABB_tree on Epick: its ray-box and
 /// ray-triangle predicates are exact) lists every face a ray meets. For each, the ray's crossing
