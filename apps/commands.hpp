@@ -21,6 +21,7 @@ Action add_export(CLI::App& app, const GlobalOptions& g);  ///< `ararat export` 
 Action add_lai(CLI::App& app, const GlobalOptions& g);  ///< `ararat lai` (apps/cmd_lai.cpp)
 Action add_preview(CLI::App& app, const GlobalOptions& g);  ///< `ararat preview` (apps/cmd_preview.cpp)
 Action add_render(CLI::App& app, const GlobalOptions& g);  ///< `ararat render` (apps/cmd_render.cpp)
+Action add_dem_check(CLI::App& app, const GlobalOptions& g);  ///< `ararat dem-check` (apps/cmd_dem_check.cpp)
 
 
 /// True when stderr is an interactive terminal (progress bars are drawn only then).

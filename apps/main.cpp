@@ -41,6 +41,7 @@ int main(int argc, char** argv) {
     add("lai", "leaf area index per material, leaf-area-density profile and leaf-angle histogram", add_lai);
     add("export", "the scene as VTK PolyData (.vtp, or .vtm with clones kept) for ParaView", add_export);
     add("preview", "an offscreen picture (PNG) of the scene, materials coloured", add_preview);
+    add("dem-check", "check the height-field primitive on a DEM raster against CGAL (exact)", add_dem_check);
 
     try {
         app.parse(argc, argv);
