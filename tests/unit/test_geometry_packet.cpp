@@ -179,3 +179,33 @@ TEST_CASE("disc packet: random discs and rays, bit-identical to the scalar test"
     CHECK(tally.hits > tally.rays / 3);
     CHECK(tally.mismatches == 0);
 }
+
+TEST_CASE("triangles: a hit whose float t lies within its float error bound is decided again in double",
+          "[geometry][packet]") {
+    // A 2e5 m triangle around a ray that starts 5e-5 m above it and descends at 1e-3: the true
+    // hit is at t = 0.05 in the middle of the triangle, but the float bound (~1e-6 x 1e5 m) is
+    // larger than t, so the float test alone (pbrt's step 5) would reject it: a leak.
+    const Triangle tri{{-1e5f, -1.0f, 0.0f}, {1e5f, -1.0f, 0.0f}, {0.0f, 1.0f, 0.0f}, 0};
+    const double h = 5e-5, s = 1e-3;
+    Ray r;
+    r.org = {0.0f, 0.0f, Real(h)};
+    r.dir = Vec3r(normalize(Vec3d{1, 0, -s}));
+    r.t_min = 0;
+    r.t_max = 1e30f;
+    const double t_true = (double(r.org.z) / -double(r.dir.z));  // z = 0 plane
+    PrimHit hit;
+    REQUIRE(tri.intersect(r, hit));
+    CHECK(double(hit.t) == Approx(t_true).epsilon(1e-5));
+    // the packet test agrees, lane for lane, with other triangles around it
+    std::vector<Triangle> four{Triangle{{5, 5, 5}, {6, 5, 5}, {5, 6, 5}, 0}, tri,
+                               Triangle{{-5, 5, 5}, {-6, 5, 5}, {-5, 6, 5}, 0}, Triangle{{5, -5, 5}, {6, -5, 5}, {5, -6, 5}, 0}};
+    PrimHit got;
+    const int lane = intersect_block(TriangleBlock::make(four.data(), 0, 4), 4, r, TrianglePacketRay(r), got);
+    CHECK(lane == 1);
+    CHECK(got.t == hit.t);
+    // and a ray leaving the plane upwards still misses it (the double bound keeps t > 0 honest)
+    Ray up = r;
+    up.dir = Vec3r(normalize(Vec3d{1, 0, s}));
+    CHECK_FALSE(tri.intersect(up, hit));
+    CHECK(intersect_block(TriangleBlock::make(four.data(), 0, 4), 4, up, TrianglePacketRay(up), got) == -1);
+}

@@ -92,8 +92,9 @@ struct alignas(16) TriangleBlock {
 struct TrianglePacketRay {
     Triangle::RayShear rs;
     detail::PacketV ox, oy, oz, sx, sy, sz, t_min;
+    Real org[3], dir[3];  ///< the ray (for the double-precision second chance of step 5)
 
-    explicit TrianglePacketRay(const Ray& r) : rs(r) {
+    explicit TrianglePacketRay(const Ray& r) : rs(r), org{r.org.x, r.org.y, r.org.z}, dir{r.dir.x, r.dir.y, r.dir.z} {
         const Real o[3] = {r.org.x, r.org.y, r.org.z};  // indexed loads, not operator[]'s branches
         ox = detail::PacketV{} + o[rs.kx];
         oy = detail::PacketV{} + o[rs.ky];
@@ -164,8 +165,25 @@ namespace detail {
     const V max_e = max3(vabs(u), vabs(v), vabs(w));
     const V delta_t =
         Real(3) * (gamma<Real>(3) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * vabs(inv_det);
-    ok &= lane_mask(t > delta_t);
-    t_out = t;
+    V t_hit = t;
+    if (unsigned unsure = ok & ~lane_mask(t > delta_t); unsure != 0) [[unlikely]] {
+        // Triangle::intersect's second chance in double, lane by lane (rare)
+        ok &= ~unsure;
+        const Real o[3] = {pr.org[0], pr.org[1], pr.org[2]}, d[3] = {pr.dir[0], pr.dir[1], pr.dir[2]};
+        do {
+            const int l = std::countr_zero(unsure);
+            unsure &= unsure - 1;
+            Real q[3][3];
+            for (int k = 0; k < 3; ++k)
+                for (int a = 0; a < 3; ++a) q[k][a] = b.p[k][a][l];
+            const Real tr = refine_t(q, o, d, kx, ky, kz, pr.t_min[l], t_max);
+            if (tr > Real(0)) {
+                t_hit[l] = tr;
+                ok |= 1u << l;
+            }
+        } while (unsure != 0);
+    }
+    t_out = t_hit;
     inv_det_out = inv_det;
     v_out = v;
     w_out = w;

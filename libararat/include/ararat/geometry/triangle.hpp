@@ -30,6 +30,48 @@ inline double det2_exact(double a, double d, double b, double c) {
 }
 }  // namespace detail
 
+namespace detail {
+
+/// Step 5 of the triangle test again, in double, for a hit whose float t is within its float
+/// error bound (grazing rays, origins far from the triangle): the same sheared coordinates and
+/// plane distance evaluated in double from the float vertices, origin and direction (p: the
+/// three vertices; kx, ky, kz the test's permutation), accepted when t exceeds its double error
+/// bound (pbrt-v4 §6.8.7 with gamma<double>). The inside decision stays the float test's, so
+/// watertightness is unchanged; only the sign of t is re-decided. Returns t rounded to Real,
+/// inside (t_min, t_max), or 0 for a rejection. Out of line: it runs about once in 10^5 tests.
+[[gnu::noinline]] inline Real refine_t(const Real (&p)[3][3], const Real (&o)[3], const Real (&d)[3], int kx, int ky,
+                                       int kz, Real t_min, Real t_max) {
+    const double dz = double(d[kz]);
+    if (!(dz != 0)) return 0;
+    const double sx = double(d[kx]) / dz, sy = double(d[ky]) / dz, sz = 1.0 / dz;
+    double x[3], y[3], z[3];
+    for (int k = 0; k < 3; ++k) {
+        const double ax = double(p[k][kx]) - double(o[kx]), ay = double(p[k][ky]) - double(o[ky]),
+                     az = double(p[k][kz]) - double(o[kz]);
+        x[k] = ax - sx * az;
+        y[k] = ay - sy * az;
+        z[k] = sz * az;
+    }
+    const double u = x[2] * y[1] - y[2] * x[1], v = x[0] * y[2] - y[0] * x[2], w = x[1] * y[0] - y[1] * x[0];
+    const double det = u + v + w;
+    if (!(det != 0)) return 0;
+    const double t = (u * z[0] + v * z[1] + w * z[2]) / det;
+    const double max_zt = std::max({std::abs(z[0]), std::abs(z[1]), std::abs(z[2])});
+    const double max_xt = std::max({std::abs(x[0]), std::abs(x[1]), std::abs(x[2])});
+    const double max_yt = std::max({std::abs(y[0]), std::abs(y[1]), std::abs(y[2])});
+    const double delta_z = gamma<double>(3) * max_zt;
+    const double delta_x = gamma<double>(5) * (max_xt + max_zt);
+    const double delta_y = gamma<double>(5) * (max_yt + max_zt);
+    const double delta_e = 2 * (gamma<double>(2) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
+    const double max_e = std::max({std::abs(u), std::abs(v), std::abs(w)});
+    const double delta_t = 3 * (gamma<double>(3) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) / std::abs(det);
+    if (!(t > delta_t)) return 0;
+    const Real tr = Real(t);
+    return tr > t_min && tr < t_max && tr > Real(0) ? tr : Real(0);
+}
+
+}  // namespace detail
+
 /// A triangle (v0, v1, v2). ng = normalize((v1 - v0) x (v2 - v0)) (right-hand winding); the test
 /// is two-sided (no culling). Storage: 3 vertices + material (40 bytes in float).
 /// PrimHit: t, b0 = barycentric weight of v1, b1 = barycentric weight of v2 (weight of v0 is
@@ -134,8 +176,15 @@ struct Triangle {
         const Real delta_t = Real(3) *
                              (gamma<Real>(3) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) *
                              std::abs(inv_det);
-        if (!(t > delta_t)) return false;
-        hit.t = t;
+        Real t_hit = t;
+        if (!(t > delta_t)) [[unlikely]] {
+            // the bound is loose for grazing rays and far origins: decide again in double
+            const Real o[3] = {r.org.x, r.org.y, r.org.z}, d[3] = {r.dir.x, r.dir.y, r.dir.z};
+            const Real p[3][3] = {{v0.x, v0.y, v0.z}, {v1.x, v1.y, v1.z}, {v2.x, v2.y, v2.z}};
+            t_hit = detail::refine_t(p, o, d, kx, ky, kz, r.t_min, r.t_max);
+            if (!(t_hit > Real(0))) return false;
+        }
+        hit.t = t_hit;
         hit.b0 = v * inv_det;
         hit.b1 = w * inv_det;
         return true;
