@@ -251,3 +251,89 @@ TEST_CASE("fuzz regressions: fuzz_job inputs load or throw ararat::Error, and wh
     fs::current_path(old);
     CHECK(files >= 4);
 }
+
+TEST_CASE("job: set_job_field reads one key with the loader's checks and messages", "[job]") {
+    TempDir t;
+    const io::JobSpec good = io::load_job(t.write("job.toml", kGood));
+    // the message of set_job_field(key, value) on a copy of the good job ("" if it succeeds)
+    auto message = [&](const std::string& key, const std::string& value, const std::string& base = {}) {
+        io::JobSpec k = good;
+        try {
+            io::set_job_field(k, key, value, base);
+        } catch (const JobError& e) {
+            CHECK(e.file().empty());  // no file or line: the key is the location
+            CHECK(e.line() == 0);
+            CHECK(std::string(e.what()) == e.message());
+            return e.message();
+        }
+        return std::string();
+    };
+    io::JobSpec j = good;
+    io::set_job_field(j, "sun.zenith_deg", "45");
+    CHECK(j.sun.zenith_deg == 45.0);
+    CHECK(j.sun.azimuth_deg == good.sun.azimuth_deg);
+    io::set_job_field(j, "sky.radiance", "0.25");
+    CHECK(j.sky.radiance.value == 0.25);
+    CHECK(j.sky.radiance.file.empty());
+    io::set_job_field(j, "sampling.rays_per_view", "1e4");  // integral floats, as in a file
+    CHECK(j.sampling.rays_per_view == 10000);
+    io::set_job_field(j, "sensor", "{type = \"albedo\", reference_z = 0.5}");  // a whole table
+    CHECK(j.sensor.type == "albedo");
+    CHECK(j.sensor.reference_z == 0.5);
+    CHECK(j.sensor.view_zenith_deg == good.sensor.view_zenith_deg);  // keys not given stay
+    io::set_job_field(j, "scene.materials", "\"scene.matlib\"", t.dir.string());
+    REQUIRE(j.scene.materials.size() == 1);
+    CHECK(fs::path(j.scene.materials[0]) == t.dir / "scene.matlib");
+    // the loader's own messages, naming the key
+    CHECK(message("sun.zenith_deg", "95") == "sun.zenith_deg must be in [0, 90) degrees (got 95.000000)");
+    CHECK(message("sun.zenith_deg", "\"high\"") == "sun.zenith_deg must be a number");
+    CHECK(message("sun.zenit_deg", "3") == "unknown key 'sun.zenit_deg' (did you mean 'zenith_deg'?)");
+    CHECK(message("sunn.zenith_deg", "3") == "unknown table 'sunn' (did you mean 'sun'?)");
+    CHECK(message("sun", "3") == "'sun' must be a table ([sun])");
+    CHECK(message("sampling.rays_per_view", "1.5") == "sampling.rays_per_view must be an integer");
+    CHECK(message("sensor.type", "\"brdf\"").rfind("sensor.type must be brf, perspective or albedo (got 'brdf')", 0) == 0);
+    CHECK(message("scene.objects", "\"nothere.obj\"", t.dir.string()) ==
+          "scene.objects: file not found: " + (t.dir / "nothere.obj").string());
+    CHECK(message("sun.zenith_deg", "[1, 2") .rfind("sun.zenith_deg: ", 0) == 0);  // not TOML
+    // a relative path without base_dir is read from the current folder and made absolute
+    const fs::path old = fs::current_path();
+    fs::current_path(t.dir);
+    io::JobSpec c = good;
+    io::set_job_field(c, "scene.objects", "\"scene.obj\"");
+    fs::current_path(old);
+    CHECK(fs::path(c.scene.objects).is_absolute());
+    CHECK(fs::path(c.scene.objects) == t.dir / "scene.obj");
+    // checks between fields are validate_job's: branching > 1 is accepted alone
+    io::JobSpec b = good;
+    io::set_job_field(b, "sampling.branching", "4");
+    CHECK(b.sampling.branching == 4);
+    CHECK_THROWS_AS(io::validate_job(b), JobError);
+    // a failed set leaves the job as it was
+    io::JobSpec u = good;
+    CHECK_THROWS_AS(io::set_job_field(u, "sensor", "{fov_deg = 60, pixels = [0, 1]}"), JobError);
+    CHECK(io::job_fields_json(u) == io::job_fields_json(good));
+}
+
+TEST_CASE("job: reset_job_field and job_fields_json cover every key of the job file", "[job]") {
+    TempDir t;
+    io::JobSpec j = io::load_job(t.write("job.toml", kGood));
+    const std::string fields = io::job_fields_json(j);
+    // every table and a few keys, in the order of docs/job.md; unset optional keys are null
+    CHECK(fields.find("{\"scene\":{\"objects\":") == 0);
+    for (const char* k : {"\"tile\":null", "\"target\":null", "\"reference_z\":null", "\"rsr\":\"\"",
+                          "\"irradiance\":1.0", "\"radiance\":0.0", "\"samples_per_pixel\":16",
+                          "\"orders_tallied\":0", "\"output\":{\"json\":\"\",\"image\":\"\"}"})
+        CHECK(fields.find(k) != std::string::npos);
+    CHECK(fields.find("\"sun\":{\"zenith_deg\":20.0,\"azimuth_deg\":0.0") != std::string::npos);
+    io::reset_job_field(j, "sun.zenith_deg");
+    CHECK(j.sun.zenith_deg == 30.0);
+    io::reset_job_field(j, "sensor");
+    CHECK(j.sensor.view_zenith_deg == std::vector<double>{0.0});
+    CHECK(j.scene.objects == io::load_job(t.write("job.toml", kGood)).scene.objects);
+    try {
+        io::reset_job_field(j, "sampling.rays_per_veiw");
+        FAIL("no error");
+    } catch (const JobError& e) {
+        CHECK(std::string(e.what()) == "unknown key 'sampling.rays_per_veiw' (did you mean 'rays_per_view'?)");
+    }
+}

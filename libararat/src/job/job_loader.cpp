@@ -59,6 +59,18 @@ std::string did_you_mean(const std::string& key, const std::set<std::string>& ca
     return "";
 }
 
+std::set<std::string> table_names() {
+    std::set<std::string> tables;
+    for (const auto& [t, _] : schema()) tables.insert(t);
+    return tables;
+}
+std::string unknown_table(const std::string& table) {
+    return "unknown table '" + table + "'" + did_you_mean(table, table_names());
+}
+std::string unknown_key(const std::string& table, const std::string& key, const std::set<std::string>& keys) {
+    return "unknown key '" + table + "." + key + "'" + did_you_mean(key, keys);
+}
+
 /// Reports errors at a node's position. Overrides carry their text as the source path.
 struct Where {
     std::string job_path;
@@ -123,16 +135,11 @@ public:
         for (auto&& [k, v] : root_) {
             const std::string key(k.str());
             const auto it = schema().find(key);
-            if (it == schema().end()) {
-                std::set<std::string> tables;
-                for (const auto& [t, _] : schema()) tables.insert(t);
-                throw w_.at(v, "unknown table '" + key + "'" + did_you_mean(key, tables));
-            }
+            if (it == schema().end()) throw w_.at(v, unknown_table(key));
             if (!v.is_table()) throw w_.at(v, "'" + key + "' must be a table ([" + key + "])");
             for (auto&& [k2, v2] : *v.as_table()) {
                 const std::string key2(k2.str());
-                if (!it->second.count(key2))
-                    throw w_.at(v2, "unknown key '" + key + "." + key2 + "'" + did_you_mean(key2, it->second));
+                if (!it->second.count(key2)) throw w_.at(v2, unknown_key(key, key2, it->second));
             }
         }
     }
@@ -279,15 +286,18 @@ void warn_unused_keys(const Reader& r, const Where& w, JobSpec& j) {
                                           "the tile only serves as the default sensor.target").what());
 }
 
-JobSpec read(const toml::table& root, const Where& w, const fs::path& base) {
+/// Reads a job from its TOML table. `partial` (set_job_field): only the keys present are read
+/// and checked, one by one; the checks that involve a whole job (required keys, branching with
+/// max_order, warnings, validate_job) are left out.
+JobSpec read(const toml::table& root, const Where& w, const fs::path& base, bool partial = false) {
     Reader r(root, w, base);
     r.check_schema();
     JobSpec j;
     j.source = w.job_path;
     // [scene]
     const toml::node* objects = r.get("scene", "objects");
-    if (!objects) throw w.at_file("[scene] objects is required (the scene file)");
-    j.scene.objects = r.path(*objects, "scene.objects", true);
+    if (!objects && !partial) throw w.at_file("[scene] objects is required (the scene file)");
+    if (objects) j.scene.objects = r.path(*objects, "scene.objects", true);
     if (const toml::node* m = r.get("scene", "materials")) {
         if (m->is_array()) {
             for (auto&& e : *m->as_array()) j.scene.materials.push_back(r.path(e, "scene.materials", true));
@@ -323,7 +333,7 @@ JobSpec read(const toml::table& root, const Where& w, const fs::path& base) {
             throw w.at(*bands, "spectral.bands_nm: at most " + std::to_string(kMaxBands) + " bands per run");
     } else if (rsr) {
         j.spectral.rsr = r.path(*rsr, "spectral.rsr", true);
-    } else {
+    } else if (!partial) {
         throw w.at_file("[spectral] needs bands_nm (impulse bands) or rsr (a response file)");
     }
     // [sun]
@@ -409,7 +419,7 @@ JobSpec read(const toml::table& root, const Where& w, const fs::path& base) {
         if (v < 0 || v > 32) throw w.at(n, "sampling.orders_tallied must be in [0, 32]");
         j.sampling.orders_tallied = int(v);
     });
-    if (j.sampling.branching > 1 && j.sampling.max_order == 0)
+    if (!partial && j.sampling.branching > 1 && j.sampling.max_order == 0)
         throw w.at(*r.get("sampling", "branching"),
                    "sampling.branching > 1 needs a finite sampling.max_order (the ray tree grows as m^order)");
     // [output]
@@ -421,9 +431,74 @@ JobSpec read(const toml::table& root, const Where& w, const fs::path& base) {
         if (ext != ".exr" && ext != ".tif" && ext != ".tiff" && ext != ".hips")
             throw w.at(*n, "output.image must end in .exr, .tif, .tiff or .hips (multi-band float images)");
     }
+    if (partial) return j;
     warn_unused_keys(r, w, j);
     validate_job(j);
     return j;
+}
+
+// ---- field by field (job_fields_json, set_job_field, reset_job_field) ----------------------
+
+using ojson = nlohmann::ordered_json;
+template <class T>
+ojson field_json(const T& v) { return ojson(v); }
+ojson field_json(const SpectrumSpec& s) { return s.file.empty() ? ojson(s.value) : ojson(s.file); }
+template <class T>
+ojson field_json(const std::optional<T>& v) { return v ? ojson(*v) : ojson(nullptr); }
+
+/// One key of the job file: its dotted name, how to copy it between jobs, and its JSON value.
+struct Field {
+    const char* key;
+    void (*copy)(JobSpec& to, const JobSpec& from);
+    ojson (*get)(const JobSpec& j);
+};
+#define ARARAT_JOB_FIELD(t, k)                                               \
+    Field {                                                                  \
+        #t "." #k, [](JobSpec& to, const JobSpec& from) { to.t.k = from.t.k; }, \
+            [](const JobSpec& j) { return field_json(j.t.k); }               \
+    }
+/// Every key of schema(), in the order of docs/job.md.
+const std::vector<Field>& fields() {
+    static const std::vector<Field> f{
+        ARARAT_JOB_FIELD(scene, objects), ARARAT_JOB_FIELD(scene, materials), ARARAT_JOB_FIELD(scene, periodic),
+        ARARAT_JOB_FIELD(scene, tile), ARARAT_JOB_FIELD(scene, ground_materials),
+        ARARAT_JOB_FIELD(spectral, bands_nm), ARARAT_JOB_FIELD(spectral, rsr),
+        ARARAT_JOB_FIELD(sun, zenith_deg), ARARAT_JOB_FIELD(sun, azimuth_deg), ARARAT_JOB_FIELD(sun, irradiance),
+        ARARAT_JOB_FIELD(sun, half_angle_deg),
+        ARARAT_JOB_FIELD(sky, radiance),
+        ARARAT_JOB_FIELD(sensor, type), ARARAT_JOB_FIELD(sensor, view_zenith_deg),
+        ARARAT_JOB_FIELD(sensor, view_azimuth_deg), ARARAT_JOB_FIELD(sensor, target),
+        ARARAT_JOB_FIELD(sensor, reference_z), ARARAT_JOB_FIELD(sensor, position), ARARAT_JOB_FIELD(sensor, look_at),
+        ARARAT_JOB_FIELD(sensor, fov_deg), ARARAT_JOB_FIELD(sensor, pixels),
+        ARARAT_JOB_FIELD(sensor, samples_per_pixel),
+        ARARAT_JOB_FIELD(sampling, rays_per_view), ARARAT_JOB_FIELD(sampling, max_order),
+        ARARAT_JOB_FIELD(sampling, branching), ARARAT_JOB_FIELD(sampling, seed),
+        ARARAT_JOB_FIELD(sampling, target_rel_error), ARARAT_JOB_FIELD(sampling, max_rays_per_view),
+        ARARAT_JOB_FIELD(sampling, orders_tallied),
+        ARARAT_JOB_FIELD(output, json), ARARAT_JOB_FIELD(output, image),
+    };
+    return f;
+}
+#undef ARARAT_JOB_FIELD
+
+/// Checks "table" or "table.key" against the schema (the loader's messages).
+void check_key(const std::string& key) {
+    const auto dot = key.find('.');
+    const std::string table = key.substr(0, dot);
+    const auto it = schema().find(table);
+    if (it == schema().end()) throw JobError("", 0, unknown_table(table));
+    if (dot == std::string::npos) return;
+    const std::string k = key.substr(dot + 1);
+    if (!it->second.count(k)) throw JobError("", 0, unknown_key(table, k, it->second));
+}
+
+/// Copies `key` ("table" or "table.key") from one job to another.
+void copy_fields(JobSpec& to, const JobSpec& from, const std::string& key) {
+    const bool whole_table = key.find('.') == std::string::npos;
+    for (const Field& f : fields()) {
+        const std::string name = f.key;
+        if (whole_table ? name.compare(0, key.size() + 1, key + ".") == 0 : name == key) f.copy(to, from);
+    }
 }
 
 }  // namespace
@@ -569,6 +644,50 @@ std::string job_to_json(const JobSpec& j) {
                      {"orders_tallied", j.sampling.orders_tallied}};
     o["output"] = {{"json", j.output.json}, {"image", j.output.image}};
     return o.dump();
+}
+
+std::string job_fields_json(const JobSpec& j) {
+    ojson o = ojson::object();
+    for (const Field& f : fields()) {
+        const std::string key = f.key;
+        const auto dot = key.find('.');
+        o[key.substr(0, dot)][key.substr(dot + 1)] = f.get(j);
+    }
+    return o.dump();
+}
+
+void set_job_field(JobSpec& job, const std::string& key, const std::string& toml_value, const std::string& base_dir) {
+    check_key(key);
+    // The value is read as the loader reads a job file whose only entry is `key = value`; its
+    // messages name the key, and the "--set ..." source keeps any line number out of them.
+    const std::string where = "--set " + key + "=" + toml_value;
+    try {
+        toml::table root;
+        try {
+            root = toml::parse(key + " = " + toml_value, where);
+        } catch (const toml::parse_error& e) {
+            throw JobError("", 0, key + ": " + std::string(e.description()));
+        }
+        std::error_code ec;
+        fs::path base = base_dir.empty() ? fs::current_path(ec) : fs::path(base_dir);
+        if (ec) throw IoError("", 0, key + ": cannot read the current folder: " + ec.message());
+        const Where w{"", {}};
+        const JobSpec read_in = read(root, w, base, /*partial=*/true);
+        JobSpec next = job;
+        for (auto&& [table, value] : root) {
+            const std::string t(table.str());
+            if (!value.is_table()) continue;  // refused by check_schema
+            for (auto&& [k, _] : *value.as_table()) copy_fields(next, read_in, t + "." + std::string(k.str()));
+        }
+        job = std::move(next);
+    } catch (const JobError& e) {
+        throw JobError("", 0, e.message());
+    }
+}
+
+void reset_job_field(JobSpec& job, const std::string& key) {
+    check_key(key);
+    copy_fields(job, JobSpec{}, key);
 }
 
 }  // namespace ararat::io

@@ -95,4 +95,27 @@ void validate_job(const JobSpec& job);
 /// The fully resolved job as JSON text (defaults filled in), as echoed in results.
 std::string job_to_json(const JobSpec& job);
 
+// Field by field (the Python job model, bindings/python): the same checks as the loader's.
+
+/// Every field of the job file with its value, as a JSON object of tables in the order of
+/// docs/job.md: every key of every table, unset optional ones (`scene.tile`, `sensor.target`,
+/// `sensor.reference_z`) as null, spectrum keys as a number or a file name, empty paths as "".
+/// Unlike job_to_json (the echo), nothing is left out.
+std::string job_fields_json(const JobSpec& job);
+
+/// Sets the field `key` ("table.key", or a whole "table" from an inline table) of a job from
+/// the TOML text of its value (`30`, `[0, 30]`, `"canopy.obj"`, `{zenith_deg = 30}`), read by
+/// the loader's own code for that key: unknown tables and keys (with a did-you-mean), types,
+/// ranges and input files are checked with the loader's messages. A relative path is joined to
+/// `base_dir`, or made absolute from the current folder when `base_dir` is empty (as with
+/// `--set`). Checks between fields (a file's required keys, validate_job) are left to
+/// validate_job. Throws JobError without a file or line ("sun.zenith_deg must be in ...");
+/// `job` is unchanged then.
+void set_job_field(JobSpec& job, const std::string& key, const std::string& toml_value,
+                   const std::string& base_dir = {});
+
+/// Puts the field `key` ("table.key" or "table") back to its default (job.hpp). Throws
+/// JobError for an unknown table or key, with a did-you-mean.
+void reset_job_field(JobSpec& job, const std::string& key);
+
 }  // namespace ararat::io
