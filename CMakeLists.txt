@@ -1,9 +1,31 @@
 cmake_minimum_required(VERSION 3.20)   # Debian bookworm ships 3.25.1
-project(libararat VERSION 0.1.0 LANGUAGES CXX)
+# The version has one source, libararat/include/ararat/core/version.hpp (kVersion), read here and
+# by pyproject.toml (scikit-build-core's regex provider) for the Python package's metadata.
+file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/libararat/include/ararat/core/version.hpp _ararat_version_line
+     REGEX "kVersion = \"[0-9]+\\.[0-9]+\\.[0-9]+\"")
+string(REGEX MATCH "[0-9]+\\.[0-9]+\\.[0-9]+" ARARAT_VERSION "${_ararat_version_line}")
+if(NOT ARARAT_VERSION)
+  message(FATAL_ERROR "no kVersion = \"X.Y.Z\" in libararat/include/ararat/core/version.hpp")
+endif()
+project(libararat VERSION ${ARARAT_VERSION} LANGUAGES CXX)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
+             ${CMAKE_CURRENT_SOURCE_DIR}/libararat/include/ararat/core/version.hpp)
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# `pip install .` (scikit-build-core sets SKBUILD) builds the module alone (pyproject.toml's
+# build.targets), so a build folder it configures afresh has no tests and no benchmarks (their
+# Catch2, Embree and google-benchmark need not be installed); a folder configured before keeps
+# its values (scripts/setup's pip step reuses build/, tests and all).
+if(SKBUILD)
+  set(_ararat_extras_default OFF)
+  if(NOT DEFINED CACHE{BUILD_TESTING})
+    set(BUILD_TESTING OFF CACHE BOOL "Build the testing tree.")
+  endif()
+else()
+  set(_ararat_extras_default ON)
+endif()
 # include(CTest) must come before find_package(CGAL) (CGAL would switch BUILD_TESTING off).
 include(CTest)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
@@ -13,10 +35,12 @@ endif()
 option(ARARAT_WITH_HEAVY   "Build the adapters that need OIIO/GDAL/VTK/CGAL" ON)
 option(ARARAT_WITH_PYTHON  "Build the pybind11 module" ON)
 option(ARARAT_SANITIZE     "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
-option(ARARAT_BENCH        "Build benchmarks (tests/bench; needs libembree-dev, google-benchmark)" ON)
+option(ARARAT_BENCH        "Build benchmarks (tests/bench; needs libembree-dev, google-benchmark)" ${_ararat_extras_default})
 option(ARARAT_FUZZ         "Build libFuzzer targets (needs clang)" OFF)
 option(ARARAT_TRACE_DOUBLE "Trace in double precision (Real = double)" OFF)
 option(ARARAT_NATIVE       "Compile for the build machine's CPU (-march=native): AVX2/AVX-512 node and primitive tests" ON)
+option(ARARAT_PORTABLE     "Compile for any x86-64 CPU of level ARARAT_PORTABLE_ARCH instead of -march=native (wheels for other machines)" OFF)
+set(ARARAT_PORTABLE_ARCH "x86-64-v2" CACHE STRING "-march of an ARARAT_PORTABLE build: x86-64 (SSE2), x86-64-v2 (SSE4.2, POPCNT), x86-64-v3 (AVX2, FMA), ...")
 
 set(ARARAT_WARNINGS -Wall -Wextra -Wpedantic -Wshadow=local -Wno-unused-parameter)
 
@@ -55,7 +79,19 @@ endif()
 # GCC 12 contracts a*b+c into FMA even with -std=c++20, which would break the exact sign
 # symmetry of the watertight triangle test's edge functions (u = cx*by - cy*bx) and the error
 # bounds derived for separately rounded products.
-if(ARARAT_NATIVE AND NOT ARARAT_FUZZ)
+# ARARAT_PORTABLE replaces -march=native by -march=${ARARAT_PORTABLE_ARCH} -mtune=generic (and
+# keeps -ffp-contract=off): code that runs on every CPU of that level, for wheels built for other
+# machines (docs/python.md: what it costs).
+if(ARARAT_PORTABLE AND NOT ARARAT_FUZZ)
+  include(CheckCXXCompilerFlag)
+  string(MAKE_C_IDENTIFIER "ARARAT_HAVE_MARCH_${ARARAT_PORTABLE_ARCH}" _have_march)
+  check_cxx_compiler_flag(-march=${ARARAT_PORTABLE_ARCH} ${_have_march})
+  if(NOT ${_have_march})
+    message(FATAL_ERROR "ARARAT_PORTABLE: the compiler does not take -march=${ARARAT_PORTABLE_ARCH}")
+  endif()
+  add_compile_options(-march=${ARARAT_PORTABLE_ARCH} -mtune=generic -ffp-contract=off)
+  message(STATUS "ARARAT_PORTABLE: compiling with -march=${ARARAT_PORTABLE_ARCH} -mtune=generic")
+elseif(ARARAT_NATIVE AND NOT ARARAT_FUZZ)
   include(CheckCXXCompilerFlag)
   check_cxx_compiler_flag(-march=native ARARAT_HAVE_MARCH_NATIVE)
   if(ARARAT_HAVE_MARCH_NATIVE)

@@ -7,7 +7,6 @@ file(GLOB _bind_src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 pybind11_add_module(_ararat MODULE NO_EXTRAS ${_bind_src})
 target_link_libraries(_ararat PRIVATE ararat::core ${ARARAT_ADAPTERS} TBB::tbb)
 target_compile_options(_ararat PRIVATE ${ARARAT_WARNINGS})
-target_compile_definitions(_ararat PRIVATE ARARAT_VERSION_INFO="${PROJECT_VERSION}")
 
 # In the build tree the package lives in <build>/python/ararat: the .py files are copied next
 # to the module so that PYTHONPATH=<build>/python imports exactly what was built.
@@ -24,6 +23,6 @@ foreach(_f ${_py_files})
 endforeach()
 add_custom_target(ararat_python_package ALL DEPENDS ${_py_out})
 add_dependencies(_ararat ararat_python_package)
-if(SKBUILD)
-  install(TARGETS _ararat LIBRARY DESTINATION ararat)
-endif()
+# For pip (pyproject.toml: install.components = ["python"]): the module goes next to the .py
+# files, which scikit-build-core copies from bindings/python/ararat (wheel.packages).
+install(TARGETS _ararat LIBRARY DESTINATION ararat COMPONENT python)

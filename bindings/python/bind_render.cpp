@@ -1,8 +1,18 @@
-// Bindings of the job model (ararat/io/job.hpp) and the renderer (ararat/io/results.hpp).
-// Rendering releases the GIL; results come back as numpy arrays with the JSON's fields.
+// Bindings of the renderer (ararat/io/results.hpp): render() runs io::run_job on a thread of its
+// own while the calling thread waits with the GIL released, waking every `poll` seconds to run
+// Python's signal handlers (Ctrl-C) and the progress callback; the result's arrays are numpy
+// views of the C++ result's memory (no copies).
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
+
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <exception>
+#include <mutex>
+#include <thread>
 
 #include "ararat/io/job.hpp"
 #include "ararat/io/results.hpp"
@@ -13,215 +23,231 @@ namespace py = pybind11;
 namespace ararat::python {
 namespace {
 
-py::array_t<double> matrix(const std::vector<std::vector<double>>& rows, std::size_t cols) {
-    py::array_t<double> a({rows.size(), cols});
-    auto w = a.mutable_unchecked<2>();
-    for (std::size_t i = 0; i < rows.size(); ++i)
-        for (std::size_t j = 0; j < cols; ++j) w(py::ssize_t(i), py::ssize_t(j)) = rows[i][j];
+/// The C++ result with its per-view estimates gathered into contiguous views x bands blocks,
+/// once, so that every array handed to Python is a view of memory this object owns.
+struct NativeResult {
+    enum Part { kValue, kStderr, kUns, kUnsSe, kUnc, kUncSe, kCol, kColSe, kMul, kMulSe, kParts };
+    io::RunResult r;
+    py::ssize_t nv = 0, nb = 0, orders = 0;
+    std::vector<double> zenith, azimuth;
+    std::vector<std::uint64_t> rays;
+    std::array<std::vector<double>, kParts> parts;
+    std::vector<double> by_order, by_order_se;  // views x orders x bands
+
+    explicit NativeResult(io::RunResult&& res) : r(std::move(res)) {
+        nv = py::ssize_t(r.views.size());
+        nb = py::ssize_t(r.bands_nm.size());
+        for (const auto& v : r.views) orders = std::max(orders, py::ssize_t(v.by_order.size()));
+        for (auto& p : parts) p.assign(std::size_t(nv * nb), 0.0);
+        by_order.assign(std::size_t(nv * orders * nb), 0.0);
+        by_order_se.assign(by_order.size(), 0.0);
+        auto put = [&](Part p, std::size_t v, const std::vector<double>& x) {
+            for (std::size_t b = 0; b < x.size() && b < std::size_t(nb); ++b) parts[p][v * std::size_t(nb) + b] = x[b];
+        };
+        for (std::size_t v = 0; v < r.views.size(); ++v) {
+            const io::ViewResult& w = r.views[v];
+            zenith.push_back(w.zenith_deg);
+            azimuth.push_back(w.azimuth_deg);
+            rays.push_back(w.rays);
+            put(kValue, v, w.brf.value), put(kStderr, v, w.brf.stderr);
+            put(kUns, v, w.unscattered.value), put(kUnsSe, v, w.unscattered.stderr);
+            put(kUnc, v, w.single_uncollided.value), put(kUncSe, v, w.single_uncollided.stderr);
+            put(kCol, v, w.single_collided.value), put(kColSe, v, w.single_collided.stderr);
+            put(kMul, v, w.multiple.value), put(kMulSe, v, w.multiple.stderr);
+            for (std::size_t k = 0; k < w.by_order.size(); ++k)
+                for (std::size_t b = 0; b < w.by_order[k].value.size() && b < std::size_t(nb); ++b) {
+                    const std::size_t i = (v * std::size_t(orders) + k) * std::size_t(nb) + b;
+                    by_order[i] = w.by_order[k].value[b];
+                    by_order_se[i] = w.by_order[k].stderr[b];
+                }
+        }
+    }
+};
+
+/// A read-only C-contiguous numpy view of `data` whose base is `owner` (which keeps it alive).
+template <class T>
+py::array view(const py::handle& owner, const std::vector<T>& data, std::vector<py::ssize_t> shape) {
+    std::vector<py::ssize_t> strides(shape.size());
+    py::ssize_t s = py::ssize_t(sizeof(T));
+    for (std::size_t i = shape.size(); i-- > 0;) {
+        strides[i] = s;
+        s *= shape[i];
+    }
+    py::array a(py::dtype::of<T>(), std::move(shape), std::move(strides), data.data(), owner);
+    py::detail::array_proxy(a.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
     return a;
 }
 
-py::dict to_dict(const io::RunResult& r) {
-    const std::size_t nb = r.bands_nm.size();
-    py::dict d;
-    d["ararat_version"] = r.version;
-    d["sensor"] = r.sensor;
-    d["quantity"] = r.quantity;
-    d["e_total"] = py::array_t<double>(py::ssize_t(r.e_total.size()), r.e_total.data());
-    py::dict geo;
-    geo["periodic"] = r.geometry.periodic;
-    geo["tile"] = r.geometry.tile;
-    if (r.sensor != "perspective") geo["target"] = r.geometry.target;
-    geo["reference_z"] = r.geometry.reference_z;
-    geo["ground"] = r.geometry.ground;
-    d["geometry"] = geo;
-    py::dict prov;
-    prov["version"] = r.provenance.version;
-    prov["commit"] = r.provenance.commit;
-    prov["date_utc"] = r.provenance.date_utc;
-    prov["host"] = r.provenance.host;
-    prov["command_line"] = r.provenance.command_line;
-    prov["seed"] = r.provenance.seed;
-    prov["threads"] = r.provenance.threads;
-    d["provenance"] = prov;
-    py::dict units;
-    units["wavelength"] = "nm";
-    units["angles"] = "degrees";
-    units["lengths"] = "scene units (metres)";
-    units["brf"] = "1 (reflectance factor)";
-    units["radiance"] = "units of sun.irradiance (or sky.radiance x pi) per steradian";
-    units["e_total"] = "units of sun.irradiance";
-    d["units"] = units;
-    d["bands_nm"] = py::array_t<double>(py::ssize_t(nb), r.bands_nm.data());
-    d["band_names"] = r.band_names;
-    std::vector<std::vector<double>> val, se, uns, uns_se, unc, unc_se, col, col_se, mul, mul_se;
-    std::vector<double> zen, az;
-    py::list views;
-    for (const auto& v : r.views) {
-        zen.push_back(v.zenith_deg);
-        az.push_back(v.azimuth_deg);
-        val.push_back(v.brf.value), se.push_back(v.brf.stderr);
-        uns.push_back(v.unscattered.value), uns_se.push_back(v.unscattered.stderr);
-        unc.push_back(v.single_uncollided.value), unc_se.push_back(v.single_uncollided.stderr);
-        col.push_back(v.single_collided.value), col_se.push_back(v.single_collided.stderr);
-        mul.push_back(v.multiple.value), mul_se.push_back(v.multiple.stderr);
-        std::vector<std::vector<double>> bo, bs;
-        for (const auto& e : v.by_order) bo.push_back(e.value), bs.push_back(e.stderr);
-        py::dict vd;
-        vd["zenith_deg"] = v.zenith_deg;
-        vd["azimuth_deg"] = v.azimuth_deg;
-        vd["rays"] = v.rays;
-        vd["by_order"] = matrix(bo, nb);
-        vd["by_order_stderr"] = matrix(bs, nb);
-        if (!v.image.empty()) vd["image"] = v.image;
-        views.append(vd);
-    }
-    const char* key = r.sensor == "perspective" ? "radiance" : "brf";
-    d["view_zenith_deg"] = py::array_t<double>(py::ssize_t(zen.size()), zen.data());
-    d["view_azimuth_deg"] = py::array_t<double>(py::ssize_t(az.size()), az.data());
-    d[key] = matrix(val, nb);
-    d["stderr"] = matrix(se, nb);
-    d["unscattered"] = matrix(uns, nb);
-    d["unscattered_stderr"] = matrix(uns_se, nb);
-    d["single_uncollided"] = matrix(unc, nb);
-    d["single_uncollided_stderr"] = matrix(unc_se, nb);
-    d["single_collided"] = matrix(col, nb);
-    d["single_collided_stderr"] = matrix(col_se, nb);
-    d["multiple"] = matrix(mul, nb);
-    d["multiple_stderr"] = matrix(mul_se, nb);
-    d["views"] = views;
-    if (r.albedo) {
-        d["albedo"] = py::array_t<double>(py::ssize_t(nb), r.albedo->value.data());
-        d["albedo_stderr"] = py::array_t<double>(py::ssize_t(nb), r.albedo->stderr.data());
-    }
-    if (r.image_width > 0) {
-        const std::vector<py::ssize_t> shape{r.image_height, r.image_width, py::ssize_t(nb)};
-        if (!r.image_radiance.empty()) {
-            d["image"] = py::array_t<float>(shape, r.image_radiance.data());
-            d["image_stderr"] = py::array_t<float>(shape, r.image_stderr.data());
+/// Thrown by the progress hook inside the render loops once a stop was asked for; oneTBB
+/// cancels the loop and hands it to run_job's caller, so nothing is written.
+struct RenderCancelled {};
+
+std::unique_ptr<NativeResult> render(const io::JobSpec& job, int threads, const py::object& progress,
+                                     double poll_seconds, const std::string& command_line) {
+    io::RunOptions o;
+    o.threads = threads;
+    o.command_line = command_line;
+    std::atomic<bool> cancel{false};
+    std::atomic<double> fraction{0.0};
+    o.progress = [&](double f) {  // on the worker threads, after each chunk of paths
+        fraction.store(f, std::memory_order_relaxed);
+        if (cancel.load(std::memory_order_relaxed)) throw RenderCancelled{};
+    };
+    std::mutex m;
+    std::condition_variable cv;
+    bool done = false;
+    io::RunResult result;
+    std::exception_ptr error;      // from run_job
+    std::exception_ptr interrupt;  // a Python exception (KeyboardInterrupt, or raised by `progress`)
+    std::thread worker([&] {
+        try {
+            result = io::run_job(job, o);
+        } catch (...) {
+            error = std::current_exception();
         }
-        if (!r.view_images.empty()) {  // brf sensor: one BRF map per view
-            py::list maps, maps_se;
-            for (const auto& im : r.view_images) {
-                maps.append(py::array_t<float>(shape, im.radiance.data()));
-                maps_se.append(py::array_t<float>(shape, im.stderr.data()));
+        {
+            const std::lock_guard<std::mutex> lock(m);
+            done = true;
+        }
+        cv.notify_all();
+    });
+    // Nothing below may throw before the join (a joinable std::thread would terminate).
+    const auto period = std::chrono::duration<double>(poll_seconds);
+    double shown = -1.0;
+    for (;;) {
+        bool finished = false;
+        {
+            py::gil_scoped_release release;
+            std::unique_lock<std::mutex> lock(m);
+            finished = cv.wait_for(lock, period, [&] { return done; });
+        }
+        if (finished) break;
+        if (interrupt) continue;  // stopping: wait for the chunks in flight
+        try {
+            if (PyErr_CheckSignals() != 0) throw py::error_already_set();  // e.g. KeyboardInterrupt
+            const double f = fraction.load(std::memory_order_relaxed);
+            if (!progress.is_none() && f != shown) {
+                progress(f);
+                shown = f;
             }
-            d["view_images"] = maps;
-            d["view_images_stderr"] = maps_se;
+        } catch (...) {
+            interrupt = std::current_exception();
+            cancel.store(true);
         }
     }
-    py::dict st;
-    st["rays_traced"] = r.stats.rays_traced;
-    st["shadow_rays"] = r.stats.shadow_rays;
-    st["camera_paths"] = r.stats.camera_paths;
-    st["depth_limited_paths"] = r.stats.depth_limited;
-    st["transparent_limited_rays"] = r.stats.transparent_limited;
-    st["seconds"] = r.stats.seconds;
-    st["build_seconds"] = r.stats.build_seconds;
-    st["trace_seconds"] = r.stats.trace_seconds;
-    st["trace_cpu_seconds"] = r.stats.trace_cpu_seconds;
-    st["threads"] = r.stats.threads;
-    st["scene_primitives"] = r.stats.scene_primitives;
-    st["stored_primitives"] = r.stats.stored_primitives;
-    st["memory_bytes"] = r.stats.memory_bytes;
-    d["stats"] = st;
-    d["warnings"] = r.warnings;
-    d["json"] = io::results_to_json(r);
-    return d;
+    {
+        py::gil_scoped_release release;
+        worker.join();
+    }
+    if (interrupt) std::rethrow_exception(interrupt);
+    if (error) std::rethrow_exception(error);
+    if (!progress.is_none()) progress(1.0);
+    return std::make_unique<NativeResult>(std::move(result));
 }
 
 }  // namespace
 
 void bind_render(py::module_& m) {
-    using J = io::JobSpec;
-    py::class_<io::SpectrumSpec>(m, "SpectrumSpec", "A constant (value) or a spectrum file (file).")
-        .def(py::init<>())
-        .def_readwrite("value", &io::SpectrumSpec::value)
-        .def_readwrite("file", &io::SpectrumSpec::file);
-    py::class_<J> job(m, "Job",
-                      "A job (docs/job.md): load one with load_job(path), or build one field by field:\n"
-                      "  job = ararat.Job(); job.scene.objects = 'canopy.obj'; job.spectral.bands_nm = [650]");
-    py::class_<J::Scene>(job, "Scene")
-        .def_readwrite("objects", &J::Scene::objects)
-        .def_readwrite("materials", &J::Scene::materials)
-        .def_readwrite("periodic", &J::Scene::periodic)
-        .def_readwrite("tile", &J::Scene::tile)
-        .def_readwrite("ground_materials", &J::Scene::ground_materials,
-                       "materials whose surfaces are ground (infinite planes always are)");
-    py::class_<J::Spectral>(job, "Spectral")
-        .def_readwrite("bands_nm", &J::Spectral::bands_nm)
-        .def_readwrite("rsr", &J::Spectral::rsr);
-    py::class_<J::Sun>(job, "Sun")
-        .def_readwrite("zenith_deg", &J::Sun::zenith_deg)
-        .def_readwrite("azimuth_deg", &J::Sun::azimuth_deg)
-        .def_readwrite("irradiance", &J::Sun::irradiance)
-        .def_readwrite("half_angle_deg", &J::Sun::half_angle_deg);
-    py::class_<J::Sky>(job, "Sky").def_readwrite("radiance", &J::Sky::radiance);
-    py::class_<J::Sensor>(job, "Sensor")
-        .def_readwrite("type", &J::Sensor::type)
-        .def_readwrite("view_zenith_deg", &J::Sensor::view_zenith_deg)
-        .def_readwrite("view_azimuth_deg", &J::Sensor::view_azimuth_deg)
-        .def_readwrite("target", &J::Sensor::target)
-        .def_readwrite("reference_z", &J::Sensor::reference_z)
-        .def_readwrite("position", &J::Sensor::position)
-        .def_readwrite("look_at", &J::Sensor::look_at)
-        .def_readwrite("fov_deg", &J::Sensor::fov_deg)
-        .def_readwrite("pixels", &J::Sensor::pixels)
-        .def_readwrite("samples_per_pixel", &J::Sensor::samples_per_pixel);
-    py::class_<J::Sampling>(job, "Sampling")
-        .def_readwrite("rays_per_view", &J::Sampling::rays_per_view)
-        .def_readwrite("max_order", &J::Sampling::max_order)
-        .def_readwrite("branching", &J::Sampling::branching)
-        .def_readwrite("seed", &J::Sampling::seed)
-        .def_readwrite("target_rel_error", &J::Sampling::target_rel_error)
-        .def_readwrite("max_rays_per_view", &J::Sampling::max_rays_per_view)
-        .def_readwrite("orders_tallied", &J::Sampling::orders_tallied);
-    py::class_<J::Output>(job, "Output")
-        .def_readwrite("json", &J::Output::json)
-        .def_readwrite("image", &J::Output::image);
-    job.def(py::init<>())
-        .def_readwrite("source", &J::source)
-        .def_readwrite("scene", &J::scene)
-        .def_readwrite("spectral", &J::spectral)
-        .def_readwrite("sun", &J::sun)
-        .def_readwrite("sky", &J::sky)
-        .def_readwrite("sensor", &J::sensor)
-        .def_readwrite("sampling", &J::sampling)
-        .def_readwrite("output", &J::output)
-        .def("to_json", &io::job_to_json, "The resolved job as JSON text (as echoed in results).");
+    using N = NativeResult;
+    py::class_<N> c(m, "NativeResult",
+                    "The C++ result of a render (io::RunResult); ararat.Result wraps it. Its arrays are\n"
+                    "read-only numpy views of its own memory.");
+    auto part = [&c](const char* name, N::Part p) {
+        c.def_property_readonly(name, [p](const py::object& self) {
+            const N& n = self.cast<const N&>();
+            return view(self, n.parts[p], {n.nv, n.nb});
+        });
+    };
+    part("value", N::kValue);
+    part("stderr", N::kStderr);
+    part("unscattered", N::kUns);
+    part("unscattered_stderr", N::kUnsSe);
+    part("single_uncollided", N::kUnc);
+    part("single_uncollided_stderr", N::kUncSe);
+    part("single_collided", N::kCol);
+    part("single_collided_stderr", N::kColSe);
+    part("multiple", N::kMul);
+    part("multiple_stderr", N::kMulSe);
+    c.def_property_readonly("by_order", [](const py::object& self) {
+         const N& n = self.cast<const N&>();
+         return view(self, n.by_order, {n.nv, n.orders, n.nb});
+     })
+        .def_property_readonly("by_order_stderr", [](const py::object& self) {
+            const N& n = self.cast<const N&>();
+            return view(self, n.by_order_se, {n.nv, n.orders, n.nb});
+        })
+        .def_property_readonly("bands_nm", [](const py::object& self) {
+            const N& n = self.cast<const N&>();
+            return view(self, n.r.bands_nm, {n.nb});
+        })
+        .def_property_readonly("e_total", [](const py::object& self) {
+            const N& n = self.cast<const N&>();
+            return view(self, n.r.e_total, {py::ssize_t(n.r.e_total.size())});
+        })
+        .def_property_readonly("view_zenith_deg", [](const py::object& self) {
+            const N& n = self.cast<const N&>();
+            return view(self, n.zenith, {n.nv});
+        })
+        .def_property_readonly("view_azimuth_deg", [](const py::object& self) {
+            const N& n = self.cast<const N&>();
+            return view(self, n.azimuth, {n.nv});
+        })
+        .def_property_readonly("rays", [](const py::object& self) {
+            const N& n = self.cast<const N&>();
+            return view(self, n.rays, {n.nv});
+        })
+        .def_property_readonly("albedo", [](const py::object& self) -> py::object {
+            const N& n = self.cast<const N&>();
+            if (!n.r.albedo) return py::none();
+            return view(self, n.r.albedo->value, {n.nb});
+        })
+        .def_property_readonly("albedo_stderr", [](const py::object& self) -> py::object {
+            const N& n = self.cast<const N&>();
+            if (!n.r.albedo) return py::none();
+            return view(self, n.r.albedo->stderr, {n.nb});
+        })
+        .def_property_readonly("image", [](const py::object& self) -> py::object {
+            const N& n = self.cast<const N&>();
+            if (n.r.image_radiance.empty()) return py::none();
+            return view(self, n.r.image_radiance, {n.r.image_height, n.r.image_width, n.nb});
+        })
+        .def_property_readonly("image_stderr", [](const py::object& self) -> py::object {
+            const N& n = self.cast<const N&>();
+            if (n.r.image_stderr.empty()) return py::none();
+            return view(self, n.r.image_stderr, {n.r.image_height, n.r.image_width, n.nb});
+        })
+        .def_property_readonly("view_images", [](const py::object& self) {
+            const N& n = self.cast<const N&>();
+            py::list out;
+            for (const auto& im : n.r.view_images)
+                out.append(view(self, im.radiance, {n.r.image_height, n.r.image_width, n.nb}));
+            return out;
+        })
+        .def_property_readonly("view_images_stderr", [](const py::object& self) {
+            const N& n = self.cast<const N&>();
+            py::list out;
+            for (const auto& im : n.r.view_images)
+                out.append(view(self, im.stderr, {n.r.image_height, n.r.image_width, n.nb}));
+            return out;
+        })
+        .def("data_address", [](const N& n, const std::string& what) {
+            // where the C++ result keeps an array (tests check that numpy shares it)
+            if (what == "image") return reinterpret_cast<std::uintptr_t>(n.r.image_radiance.data());
+            if (what == "value") return reinterpret_cast<std::uintptr_t>(n.parts[N::kValue].data());
+            if (what == "view_images" && !n.r.view_images.empty())
+                return reinterpret_cast<std::uintptr_t>(n.r.view_images[0].radiance.data());
+            throw py::value_error("data_address: 'image', 'value' or 'view_images'");
+        })
+        .def("to_json", [](const N& n) { return io::results_to_json(n.r); },
+             "the results JSON text (docs/results.md)");
 
-    m.def("load_job", &io::load_job, py::arg("path"), py::arg("set") = std::vector<std::string>{},
-          "Loads and validates a job file; `set` holds 'key=value' overrides (like `ararat render --set`).\n"
-          "Raises ararat.Error with 'file:line: message' for bad input.");
-    m.def("parse_job", &io::parse_job, py::arg("toml_text"), py::arg("path"),
-          py::arg("set") = std::vector<std::string>{},
-          "Like load_job, from TOML text; `path` names it in messages and anchors relative paths.");
-    m.def(
-        "render",
-        [](const J& j, int threads) {
-            io::RunOptions o;
-            o.threads = threads;
-            // provenance: the Python program that called render
-            py::list argv = py::module_::import("sys").attr("argv");
-            o.command_line = "python";
-            for (auto a : argv) o.command_line += " " + py::str(a).cast<std::string>();
-            io::RunResult r;
-            {
-                py::gil_scoped_release release;
-                r = io::run_job(j, o);
-            }
-            return to_dict(r);
-        },
-        py::arg("job"), py::arg("threads") = 0,
-        "Runs a job (and writes its outputs, if it names any). Returns a dict with the fields of the\n"
-        "results JSON as numpy arrays: bands_nm, view_zenith_deg, view_azimuth_deg, brf (views x bands;\n"
-        "'radiance' for a perspective sensor; `quantity` says brf, hdrf, albedo or radiance), stderr,\n"
-        "unscattered, single_uncollided, single_collided, multiple (each with *_stderr; they add up to\n"
-        "brf), e_total, geometry (tile, target, reference_z, ground as used), provenance, units,\n"
-        "views (per-view by_order), albedo (+ albedo_stderr) for an albedo\n"
-        "sensor, image (+ image_stderr, height x width x bands) for a perspective sensor, view_images\n"
-        "(+ view_images_stderr: one BRF map per view) for a brf sensor with output.image, stats, json.\n"
-        "The GIL is released while tracing.");
+    m.def("render", &render, py::arg("job"), py::arg("threads") = 0, py::arg("progress") = py::none(),
+          py::arg("poll_seconds") = 0.05, py::arg("command_line") = std::string(),
+          "Runs a JobSpec (io::run_job, which writes the job's outputs) on a thread of its own; the\n"
+          "caller waits with the GIL released, waking every poll_seconds to run Python's signal\n"
+          "handlers and progress(fraction). A Python exception raised then (KeyboardInterrupt from\n"
+          "Ctrl-C, or one raised by progress) stops the render after the chunks of paths in flight,\n"
+          "before any output is written, and is re-raised. Returns a NativeResult.");
 }
 
 }  // namespace ararat::python

@@ -10,5 +10,6 @@ PYBIND11_MODULE(_ararat, m) {
     m.doc() = "libararat: Monte Carlo radiometric ray tracing for remote sensing (C++ core).";
     m.attr("__version__") = ararat::kVersion;
     ararat::python::bind_core(m);
+    ararat::python::bind_job(m);
     ararat::python::bind_render(m);
 }

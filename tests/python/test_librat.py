@@ -269,13 +269,13 @@ def test_cli_error_keeps_the_output_untouched(tmp_path):
 
 def test_real_loader_accepts_the_job(tmp_path, in_examples):
     ararat = pytest.importorskip("ararat", exc_type=ImportError)
-    if not hasattr(ararat, "load_job"):
+    if not hasattr(ararat, "Job"):
         pytest.skip("compiled module not importable")
     for cams in (["cam_nadir.dat", "cam_ortho.dat"], "cam_persp.dat"):
         c = _convert(tmp_path, cams, options=["-RATm", "4"])
         librat.write_job(c, tmp_path / "job.toml")
-        job = ararat.load_job(str(tmp_path / "job.toml"))
+        job = ararat.Job.from_toml(tmp_path / "job.toml")
         assert job.sampling.max_order == 4
-        assert job.sky.radiance.value == 1.0
+        assert job.sky.radiance == 1.0
         assert list(job.spectral.bands_nm) == [550.0, 650.0, 860.0]
         assert job.sensor.type == c.job["sensor"]["type"]

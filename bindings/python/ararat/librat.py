@@ -58,15 +58,26 @@ __all__ = [
 PathLike = Union[str, "os.PathLike[str]"]
 
 
-class LibratError(ValueError):
+try:  # in the package: an ararat.Error like every error of bad input (this file also runs alone)
+    from ._errors import Error as _ErrorBase
+except ImportError:
+    _ErrorBase = RuntimeError
+
+
+class LibratError(_ErrorBase, ValueError):
     """Bad or unconvertible librat input. ``str(e)`` is ``file:line: message`` (``file: message``
-    when there is no line, e.g. for command-line options)."""
+    when there is no line, e.g. for command-line options). In the package it is an
+    :class:`ararat.Error` (``file`` is ``path``)."""
 
     def __init__(self, path: str, line: int, message: str) -> None:
         self.path = str(path)
+        self.file = self.path
         self.line = int(line)
         self.message = message
-        super().__init__(f"{self.path}:{self.line}: {message}" if self.line > 0 else f"{self.path}: {message}")
+        RuntimeError.__init__(self, f"{self.path}:{self.line}: {message}" if self.line > 0 else f"{self.path}: {message}")
+
+    def __reduce__(self):
+        return (type(self), (self.path, self.line, self.message))
 
 
 # --------------------------------------------------------------------------------------------

@@ -1,6 +1,7 @@
 #pragma once
 /// \file
-/// Library version (kept in step with CMakeLists.txt `project(VERSION)`).
+/// Library version: the one source of the version number. CMakeLists.txt reads it for
+/// `project(VERSION)`, pyproject.toml for the Python package (keep the `kVersion = "X.Y.Z"` form).
 namespace ararat {
 inline constexpr const char* kVersion = "0.1.0";
 }  // namespace ararat
