@@ -106,7 +106,7 @@ if(ARARAT_WITH_PYTHON AND TARGET _ararat)
     add_test(NAME python.pytest
              COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
     set_tests_properties(python.pytest PROPERTIES LABELS python
-      ENVIRONMENT "PYTHONPATH=${ARARAT_PY_BUILD_DIR};ARARAT_SOURCE_DIR=${CMAKE_SOURCE_DIR};ARARAT_BIN=$<TARGET_FILE:ararat>")
+      ENVIRONMENT "PYTHONPATH=${ARARAT_PY_BUILD_DIR};ARARAT_SOURCE_DIR=${CMAKE_SOURCE_DIR};ARARAT_BUILD_DIR=${CMAKE_BINARY_DIR};ARARAT_BIN=$<TARGET_FILE:ararat>")
   endif()
 endif()
 

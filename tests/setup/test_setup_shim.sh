@@ -58,6 +58,7 @@ new_case() {
   mkdir -p "$R" "$ST" "$T/$1/home" "$T/$1/tmp"
   cp -R "$SRC/scripts" "$R/scripts"
   echo "# stub: the cmake shim never reads it" >"$R/CMakeLists.txt"
+  echo "# stub: the pip shim never reads it" >"$R/pyproject.toml"
   : >"$ST/calls"
   OUT="$T/$1/out"
   ERR="$T/$1/err"
@@ -125,7 +126,8 @@ check "the list covers a bare Debian 12" installed_has g++ cmake ninja-build pkg
 check "apt-get ran non-interactive, without sudo" has_line "$ST/calls" \
   '^apt-get install .*\| DEBIAN_FRONTEND=noninteractive via_sudo=0$'
 for label in 'apt-get update' 'apt-get install \([0-9]+ packages\)' 'create venv \.venv with .*' \
-  'pip install \(.*\)' 'cmake configure \(.*\)' 'build with 2 jobs'; do
+  'pip install \(.*\)' 'cmake configure \(.*\)' 'build with 2 jobs' 'python package: wheel from .*' \
+  'python package: install ararat-.*\.whl into \.venv'; do
   check "progress lines for: $label" progress_ok "$ERR" "$label"
 done
 check "final line names the build folder" has_line "$ERR" "^\[setup\] ready: $R/build "
@@ -135,6 +137,15 @@ check "venv made from the interpreter behind python3" has_line "$ST/calls" \
 check "pip installed the pinned requirements into .venv" has_line "$ST/calls" \
   "^python -m pip install .*numpy==2\.4\.6.* \| $R/\.venv/bin/python\$"
 check "requirements stamp written" has_line "$R/.venv/.ararat-requirements" 'pybind11\[global\]==3\.1\.0'
+check "the requirements pin xarray, netCDF4 and tqdm" has_line "$ST/calls" \
+  "^python -m pip install .*tqdm==[0-9.]+ xarray==[0-9.]+ netCDF4==[0-9.a-z]+ \| $R/\.venv/bin/python\$"
+check "the package's wheel is built from the build folder, with the venv's build tools" has_line \
+  "$ST/calls" "^python -m pip wheel --disable-pip-version-check --no-build-isolation --no-deps -Cbuild-dir=$R/build -w $R/build/dist $R \| $R/\.venv/bin/python\$"
+check "and installed into the venv" has_line "$ST/calls" \
+  "^python -m pip install --disable-pip-version-check --no-deps --force-reinstall $R/build/dist/ararat-0\.1\.0-cp311-cp311-linux_x86_64\.whl \| $R/\.venv/bin/python\$"
+check "after the build" bash -c "grep -n '' '$ST/calls' | grep -E '^[0-9]+:cmake --build' | head -1 | cut -d: -f1 >'$T/b'
+  grep -n '' '$ST/calls' | grep -E '^[0-9]+:python -m pip wheel' | cut -d: -f1 >'$T/w'; [ \$(cat '$T/b') -lt \$(cat '$T/w') ]"
+check "package stamp written" has_line "$R/.venv/.ararat-package" '_ararat\.cpython-311-x86_64-linux-gnu\.so [0-9]+ [0-9]+'
 check "configured Release with Ninja into build/, with the venv's Python and pybind11" has_line \
   "$ST/calls" "^cmake -S $R -B $R/build -G Ninja -DCMAKE_BUILD_TYPE=Release -DPython_EXECUTABLE=$R/.venv/bin/python -Dpybind11_DIR=$ST/pybind11/cmake\$"
 check "build with 2 jobs" has_line "$ST/calls" "^cmake --build $R/build -j 2\$"
@@ -150,10 +161,19 @@ check "ctest ran in exactly the build folder" file_is "$ST/ctest-cwd" "$R/build"
 check "ctest got the extra arguments" file_is "$ST/ctest-args" "--output-on-failure -j 2 --timeout 900 -L unit"
 check "stdout is ctest's output alone" file_is "$OUT" "fake ctest ran"
 check "no apt-get, venv, pip or configure on a second run" lacks "$ST/calls" \
-  '^apt-get|^python -m (venv|pip install)|^cmake -S'
+  '^apt-get|^python -m (venv|pip install|pip wheel)|^cmake -S'
 check "the build still runs (a no-op)" count_is "$ST/calls" '^cmake --build ' 1
 check "progress lines for the no-op build" progress_ok "$ERR" 'build with 2 jobs'
 check "no first-build note" lacks "$ERR" 'first build' 
+
+# --- 2b. a rebuilt module: the package is installed again -------------------------------------
+: >"$ST/calls"
+echo "fake module, rebuilt" >"$R/build/python/ararat/_ararat.cpython-311-x86_64-linux-gnu.so"
+run -- bash scripts/setup
+check "exits 0" is "$RC" 0
+check "a new wheel is built" count_is "$ST/calls" '^python -m pip wheel ' 1
+check "and installed" count_is "$ST/calls" '^python -m pip install .*--force-reinstall .*\.whl ' 1
+check "nothing else is installed" count_is "$ST/calls" '^python -m pip install ' 1
 
 # --- 3. a fresh machine, scripts/test first ---------------------------------------------------
 new_case fresh-test
@@ -180,6 +200,26 @@ check "scripts/test --sanitize exits 0" is "$RC" 0
 check "ctest ran in build-asan/" file_is "$ST/ctest-cwd" "$R/build-asan"
 check "configured with the sanitizers and no Python module" has_line "$ST/calls" \
   "^cmake -S $R -B $R/build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DARARAT_SANITIZE=ON -DARARAT_WITH_PYTHON=OFF "
+check "no Python package from the sanitizer build" lacks "$ST/calls" '^python -m pip wheel'
+
+# --- 5b. a build without the module: said, not failed ------------------------------------------
+new_case no-module
+run SHIM_NO_PYTHON=1 -- bash scripts/setup
+check "exits 0" is "$RC" 0
+check "says the package is not installed" has_line "$ERR" \
+  "^\[setup\] no Python module in $R/build \(ARARAT_WITH_PYTHON=OFF\?\): the ararat package is not installed\$"
+check "no wheel" lacks "$ST/calls" '^python -m pip wheel'
+
+# --- 5c. the wheel fails: the log's tail, no stamp, retried on the next run ---------------------
+new_case wheel-fails
+run SHIM_WHEEL_FAIL=1 -- bash scripts/setup
+check "fails" is "$RC" 1
+check "FAILED line and the log's tail" has_line "$ERR" '^\[setup\]   \| ERROR: Failed building wheel for ararat$'
+check "no package stamp" is "$(cat "$R/.venv/.ararat-package" 2>/dev/null || echo none)" none
+: >"$ST/calls"
+run -- bash scripts/setup
+check "the next run builds the wheel again" count_is "$ST/calls" '^python -m pip wheel ' 1
+check "and succeeds" is "$RC" 0
 
 # --- 6. ARARAT_BUILD_DIR, ARARAT_JOBS, ARARAT_PYTHON; relative folders are the caller's --------
 new_case overrides

@@ -1,0 +1,30 @@
+"""docs/python.md: its `python` blocks run, in order, in one session, from a folder where
+data/ is the repository's (their outputs go to that temporary folder)."""
+import os
+import re
+
+import pytest
+
+SRC = os.path.abspath(os.environ.get("ARARAT_SOURCE_DIR", os.path.join(os.path.dirname(__file__), "..", "..")))
+DOC = os.path.join(SRC, "docs", "python.md")
+
+
+def test_python_md_examples_run(tmp_path, monkeypatch, capsys):
+    pytest.importorskip("xarray")
+    with open(DOC, encoding="utf-8") as f:
+        blocks = re.findall(r"^```python\n(.*?)^```", f.read(), flags=re.S | re.M)
+    assert len(blocks) >= 8
+    os.symlink(os.path.join(SRC, "data"), tmp_path / "data")
+    monkeypatch.chdir(tmp_path)
+    session = {"__name__": "docs_python_md"}
+    for i, code in enumerate(blocks):
+        exec(compile(code, f"{DOC} (python block {i + 1})", "exec"), session)
+    out = capsys.readouterr().out
+    # a few of the results the page shows in its comments
+    assert "40.0 0.05 (0.0, 20.0, 40.0, 60.0)" in out
+    assert "sun.zenith_deg must be in [0, 90) degrees (got 95.000000)" in out
+    assert "unknown key 'sun.zenit_deg' (did you mean 'zenith_deg'?)" in out
+    assert "job.toml 2 scene.objects: file not found: ./nothere.obj" in out
+    assert "brf bidirectional reflectance factor" in out
+    assert os.path.getsize(tmp_path / "out" / "python-doc" / "pp.png") > 1000
+    assert os.path.exists(tmp_path / "out" / "python-doc" / "canopy.nc")
