@@ -115,6 +115,17 @@ def test_progress_callback_sees_the_fraction_done():
     assert seen == sorted(seen)  # one render loop: the fraction only grows
 
 
+def test_progress_bar_with_tqdm(capsys):
+    job = ararat.Job.from_toml(PLANE, set={"sampling.rays_per_view": 2000})
+    ararat.render(job, progress=None)  # stderr is not a terminal here: no bar
+    assert capsys.readouterr().err == ""
+    ararat.render(job, progress=True)  # a tqdm bar on stderr
+    err = capsys.readouterr().err
+    assert "ararat:" in err and "%|" in err
+    with pytest.raises(TypeError, match="progress must be"):
+        ararat.render(job, progress="yes")
+
+
 def test_an_exception_in_progress_stops_the_render(tmp_path):
     job = ararat.Job.from_toml(CANOPY, set=["sampling.rays_per_view=4000000"])
     job.output.json = tmp_path / "r.json"
@@ -168,6 +179,8 @@ def test_sweeps_leave_the_job_and_its_outputs_alone(tmp_path):
     job.sensor.type = "brf"
     with pytest.raises(ararat.JobError, match=r"in \(-90, 90\)"):
         ararat.principal_plane(job, [0, 95])
+    with pytest.raises(ararat.JobError, match=r"must be numbers"):
+        ararat.principal_plane(job, ["high"])
 
 
 def _rpv_brf(rho0, k, theta, rhoc, wi, wo):

@@ -59,7 +59,10 @@ def plane_sweep(job: Job, view_zenith_deg: Iterable[float], azimuth_deg: float, 
     if job.sensor.type != "brf":
         raise JobError(f"a sweep needs a brf sensor, and this job's sensor.type is '{job.sensor.type}' "
                        "(set job.sensor.type = 'brf' to sweep it)")
-    zs = np.asarray(list(view_zenith_deg), dtype=float).ravel()
+    try:
+        zs = np.asarray(list(view_zenith_deg), dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise JobError(f"sweep view zeniths must be numbers (got {view_zenith_deg!r})") from None
     if zs.size == 0:
         raise JobError("a sweep needs at least one view zenith")
     if not np.all(np.isfinite(zs)) or np.any(np.abs(zs) >= 90):
