@@ -35,3 +35,15 @@ def test_stream_is_keyed_and_uniform():
     assert a.min() >= 0.0 and a.max() < 1.0
     # mean of 20000 U(0,1): sigma = 1/sqrt(12*20000) ~ 0.002; allow 4 sigma
     assert abs(a.mean() - 0.5) < 4 * (1 / np.sqrt(12 * 20000))
+
+
+def test_docstring_examples_run():
+    import doctest
+
+    import ararat._toml
+    import ararat.job
+    import ararat.scenes
+
+    for mod in (ararat, ararat.job, ararat._toml, ararat.scenes):
+        failed, attempted = doctest.testmod(mod)
+        assert failed == 0 and attempted > 0, mod.__name__

@@ -120,7 +120,7 @@ class Job:
     >>> job.sun.zenith_deg = 95
     Traceback (most recent call last):
     ...
-    ararat._errors.JobError: sun.zenith_deg must be in [0, 90) degrees (got 95.000000)
+    ararat.JobError: sun.zenith_deg must be in [0, 90) degrees (got 95.000000)
     """
 
     __slots__ = ("_spec",)
@@ -214,6 +214,8 @@ class Job:
         raise _key_error(name) if not name.startswith("_") else AttributeError(name)
 
     def __setattr__(self, name: str, value: Any) -> None:
+        if name in ("source", "warnings"):
+            raise AttributeError(f"Job.{name} is read-only (it says where the job was read from)")
         if name not in TABLES:
             raise _key_error(name)
         self._set(name, value, "")
