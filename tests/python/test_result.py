@@ -141,6 +141,36 @@ def test_xarray_dataset_and_netcdf_round_trip(tmp_path):
     assert back["brf"].attrs == ds["brf"].attrs and back.attrs["provenance_commit"] == res.provenance["commit"]
 
 
+def test_xarray_of_every_sensor(tmp_path):
+    xr = pytest.importorskip("xarray")
+    # perspective: radiance, and the image on rows and columns
+    res = ararat.render(_perspective_job(tmp_path), progress=False)
+    ds = res.to_xarray()
+    assert "radiance" in ds and "brf" not in ds and ds["radiance"].attrs["units"] == "sr-1"
+    assert ds["image"].dims == ("row", "col", "w") and np.array_equal(ds["image"].values, res.image)
+    # albedo
+    job = ararat.Job.from_toml(PLANE, set={"sensor.type": "albedo", "sampling.rays_per_view": 1000})
+    job.sensor.view_zenith_deg = None
+    job.sensor.view_azimuth_deg = None
+    res = ararat.render(job, progress=False)
+    ds = res.to_xarray()
+    assert np.array_equal(ds["albedo"].values[0], res.albedo) and ds.attrs["quantity"] == "albedo"
+    np.testing.assert_allclose(res.albedo, 0.3, rtol=1e-5)
+    # brf maps over the target, north up, on cell centres
+    job = ararat.Job.from_toml(PLANE, set={"sampling.rays_per_view": 1600, "sensor.pixels": [4, 2],
+                                           "sensor.view_zenith_deg": [0, 30], "sensor.view_azimuth_deg": [0]})
+    job.output.image = tmp_path / "maps" / "brf.exr"
+    res = ararat.render(job, progress=False)
+    ds = res.to_xarray()
+    assert ds["brf_map"].dims == ("view", "y", "x", "w") and ds["brf_map"].shape == (2, 2, 4, 2)
+    x0, y0, x1, y1 = res.geometry["target"]
+    assert ds["x"].values.tolist() == [x0 + (i + 0.5) * (x1 - x0) / 4 for i in range(4)]
+    assert ds["y"].values.tolist() == [y1 - (j + 0.5) * (y1 - y0) / 2 for j in range(2)]
+    res.to_netcdf(tmp_path / "maps.nc")
+    with xr.open_dataset(tmp_path / "maps.nc") as back:
+        assert np.array_equal(back["brf_map"].values, ds["brf_map"].values)
+
+
 def test_sweep_to_xarray():
     pytest.importorskip("xarray")
     job = ararat.Job.from_toml(CANOPY, set={"sampling.rays_per_view": 500})
