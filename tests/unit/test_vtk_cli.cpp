@@ -133,8 +133,11 @@ TEST_CASE("ararat preview: a PNG of the requested size with non-background pixel
     const std::string obj = write_scene(dir);
     std::string out, err;
     const std::string png = dir / "p.png";
-    // no DISPLAY: the command runs itself under xvfb-run
-    const int rc = run("preview '" + obj + "' '" + png + "' --size 300 200 --view top", dir, out, err, "env -u DISPLAY");
+    // no DISPLAY: the command runs itself under xvfb-run. Under AddressSanitizer its leak check is
+    // off for this process only: Mesa's GL driver, dlopen'ed by VTK and unloaded at exit, leaves
+    // 240 bytes that LeakSanitizer reports from an "<unknown module>" (no suppression can name it)
+    const int rc = run("preview '" + obj + "' '" + png + "' --size 300 200 --view top", dir, out, err,
+                       "env -u DISPLAY ASAN_OPTIONS=detect_leaks=0:abort_on_error=1");
     if (rc == 1 && err.find("no xvfb-run") != std::string::npos) {
         WARN("no offscreen rendering here: " << err);
         return;
