@@ -258,7 +258,9 @@ TEST_CASE("dem: grazing sun over rough terrain equals the same surface as a tria
         return e;
     };
     const auto a = s.run(kJob, with("dem.obj"));
-    const auto b = s.run(kJob, with("mesh.obj"));
+    auto mesh_sets = with("mesh.obj");
+    mesh_sets.push_back("sampling.seed=2");  // independent samples: the combined SE is the right yardstick
+    const auto b = s.run(kJob, mesh_sets);
     REQUIRE(a.views.size() == b.views.size());
     CHECK(a.stats.depth_limited == 0);
     for (std::size_t k = 0; k < a.views.size(); ++k) {
@@ -297,7 +299,7 @@ TEST_CASE("dem: a flat DEM under a disc canopy equals a plane under it; a period
         return e;
     };
     const auto a = s.run(kJob, with({"scene.objects=\"dem.obj\""}));
-    const auto b = s.run(kJob, with({"scene.objects=\"plane.obj\"", "scene.tile=[0, 0, 4, 4]"}));
+    const auto b = s.run(kJob, with({"scene.objects=\"plane.obj\"", "scene.tile=[0, 0, 4, 4]", "sampling.seed=2"}));
     CHECK(a.geometry.tile == std::array<double, 4>{0, 0, 4, 4});  // the DEM's extent is the tile
     for (std::size_t k = 0; k < a.views.size(); ++k) {
         const auto &va = a.views[k], &vb = b.views[k];
