@@ -7,6 +7,8 @@ file(GLOB _bind_src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 pybind11_add_module(_ararat MODULE NO_EXTRAS ${_bind_src})
 target_link_libraries(_ararat PRIVATE ararat::core ${ARARAT_ADAPTERS} TBB::tbb)
 target_compile_options(_ararat PRIVATE ${ARARAT_WARNINGS})
+target_compile_definitions(_ararat PRIVATE ARARAT_HAVE_GDAL=$<BOOL:$<TARGET_EXISTS:ararat_gdal>>
+                           ARARAT_HAVE_VTK=$<BOOL:$<TARGET_EXISTS:ararat_vtk>>)
 
 # In the build tree the package lives in <build>/python/ararat: the .py files are copied next
 # to the module so that PYTHONPATH=<build>/python imports exactly what was built.

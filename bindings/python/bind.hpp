@@ -6,4 +6,5 @@ namespace ararat::python {
 void bind_core(pybind11::module_& m);
 void bind_job(pybind11::module_& m);
 void bind_render(pybind11::module_& m);
+void bind_scene(pybind11::module_& m);
 }  // namespace ararat::python

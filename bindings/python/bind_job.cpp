@@ -24,7 +24,9 @@ void bind_job(py::module_& m) {
         .def("set", &io::set_job_field, py::arg("key"), py::arg("toml_value"), py::arg("base_dir") = std::string(),
              "sets one field from the TOML text of its value, with the loader's checks (io::set_job_field)")
         .def("reset", &io::reset_job_field, py::arg("key"), "puts a field back to its default")
-        .def("validate", &io::validate_job, "the checks of a whole job (io::validate_job)")
+        .def("validate", &io::validate_job, py::arg("scene_file_required") = true,
+             "the checks of a whole job (io::validate_job); scene_file_required=False when the scene is\n"
+             "given in memory")
         .def("to_json", &io::job_to_json, "the job as echoed in results (io::job_to_json)");
     m.def("load_job", &io::load_job, py::arg("path"), py::arg("set") = std::vector<std::string>{},
           "io::load_job: reads and checks a job file; `set` holds 'key=value' overrides (--set).");

@@ -17,6 +17,7 @@
 #include "ararat/io/job.hpp"
 #include "ararat/io/results.hpp"
 #include "bind.hpp"
+#include "scene_handle.hpp"
 
 namespace py = pybind11;
 
@@ -83,7 +84,10 @@ py::array view(const py::handle& owner, const std::vector<T>& data, std::vector<
 struct RenderCancelled {};
 
 std::unique_ptr<NativeResult> render(const io::JobSpec& job, int threads, const py::object& progress,
-                                     double poll_seconds, const std::string& command_line) {
+                                     double poll_seconds, const std::string& command_line,
+                                     const std::shared_ptr<NativeScene>& scene) {
+    // a scene given: built now (or reused, if built before), with the GIL released
+    const std::shared_ptr<const io::PreparedScene> prepared = scene ? scene->prepared(threads) : nullptr;
     io::RunOptions o;
     o.threads = threads;
     o.command_line = command_line;
@@ -101,7 +105,7 @@ std::unique_ptr<NativeResult> render(const io::JobSpec& job, int threads, const 
     std::exception_ptr interrupt;  // a Python exception (KeyboardInterrupt, or raised by `progress`)
     std::thread worker([&] {
         try {
-            result = io::run_job(job, o);
+            result = prepared ? io::run_job(job, *prepared, o) : io::run_job(job, o);
         } catch (...) {
             error = std::current_exception();
         }
@@ -242,12 +246,13 @@ void bind_render(py::module_& m) {
              "the results JSON text (docs/results.md)");
 
     m.def("render", &render, py::arg("job"), py::arg("threads") = 0, py::arg("progress") = py::none(),
-          py::arg("poll_seconds") = 0.05, py::arg("command_line") = std::string(),
+          py::arg("poll_seconds") = 0.05, py::arg("command_line") = std::string(), py::arg("scene") = nullptr,
           "Runs a JobSpec (io::run_job, which writes the job's outputs) on a thread of its own; the\n"
           "caller waits with the GIL released, waking every poll_seconds to run Python's signal\n"
           "handlers and progress(fraction). A Python exception raised then (KeyboardInterrupt from\n"
           "Ctrl-C, or one raised by progress) stops the render after the chunks of paths in flight,\n"
-          "before any output is written, and is re-raised. Returns a NativeResult.");
+          "before any output is written, and is re-raised. Returns a NativeResult. scene: a NativeScene\n"
+          "to render instead of the job's scene files (built once and kept for later renders).");
 }
 
 }  // namespace ararat::python

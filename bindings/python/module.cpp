@@ -11,5 +11,6 @@ PYBIND11_MODULE(_ararat, m) {
     m.attr("__version__") = ararat::kVersion;
     ararat::python::bind_core(m);
     ararat::python::bind_job(m);
+    ararat::python::bind_scene(m);
     ararat::python::bind_render(m);
 }

@@ -238,10 +238,11 @@ class Job:
         keys as None, paths as the loader resolved them)."""
         return json.loads(self._spec.fields_json())
 
-    def validate(self) -> None:
+    def validate(self, scene_given: bool = False) -> None:
         """The checks of a whole job (the loader's last step, ``validate_job``): raises
-        :class:`ararat.JobError` naming the first bad key."""
-        self._spec.validate()
+        :class:`ararat.JobError` naming the first bad key. ``scene_given``: the scene comes
+        from an :class:`ararat.Scene`, so ``scene.objects`` may be unset."""
+        self._spec.validate(not scene_given)
 
     def to_toml(self, defaults: bool = False, relative_to: Optional[PathLike] = None) -> str:
         """The job as job-file text. Keys at their default value are left out unless

@@ -209,13 +209,20 @@ def _progress(progress: ProgressArg):
 
 
 def render(job: Union[Job, str, "os.PathLike[str]", Mapping[str, Any]], threads: int = 0,
-           progress: ProgressArg = None) -> Result:
+           progress: ProgressArg = None, scene: Optional["Scene"] = None) -> Result:
     """Renders a job and returns its :class:`Result`.
 
     ``job``: a :class:`Job`, a job file's path, or a dict (:meth:`Job.from_dict`). It is checked
     first (:meth:`Job.validate`; then the scene is read): bad input raises an
     :class:`ararat.Error` before any tracing. The job's outputs (``output.json``,
     ``output.image``) are written as by ``ararat render``, at the end and atomically.
+
+    ``scene``: an :class:`ararat.Scene` to render instead of the job's scene files
+    (``scene.objects`` and ``scene.materials`` are then not read and may be unset;
+    ``scene.periodic``, ``tile`` and ``ground_materials`` apply). It is built on first use and
+    the build is kept until the scene changes: renders of one scene at other sun or view angles,
+    bands or ray counts do not build it again. The result equals, bit for bit, that of the same
+    scene read from files (:meth:`ararat.Scene.read`, :func:`ararat.load_scene`).
 
     ``threads``: worker threads (0: all cores); the numbers do not depend on it.
     ``progress``: ``None`` shows a tqdm bar when stderr is a terminal or in a notebook, ``True``
@@ -232,11 +239,20 @@ def render(job: Union[Job, str, "os.PathLike[str]", Mapping[str, Any]], threads:
         job = Job.from_dict(job)
     elif not isinstance(job, Job):
         raise TypeError(f"render takes an ararat.Job, a job file or a dict, not {type(job).__name__}")
-    job.validate()
+    native_scene = None
+    if scene is not None:
+        from .scene import Scene
+
+        if not isinstance(scene, Scene):
+            raise TypeError(f"render: scene must be an ararat.Scene, not {type(scene).__name__}")
+        native_scene = scene._native
+        job.validate(scene_given=True)
+    else:
+        job.validate()
     callback, close = _progress(progress)
     command_line = " ".join(["python", *sys.argv]) if sys.argv and sys.argv[0] else "python"
     try:
-        native = _ararat.render(job._spec, int(threads), callback, 0.05, command_line)
+        native = _ararat.render(job._spec, int(threads), callback, 0.05, command_line, native_scene)
     finally:
         close()
     return Result(native)

@@ -7,7 +7,7 @@ sensor (a sweep refuses another type instead of changing it).
 """
 from __future__ import annotations
 
-from typing import Any, Iterable, Optional
+from typing import Any, Iterable, Optional, Tuple
 
 import numpy as np
 
@@ -49,11 +49,12 @@ class Sweep:
 
 
 def plane_sweep(job: Job, view_zenith_deg: Iterable[float], azimuth_deg: float, threads: int = 0,
-                progress: ProgressArg = None) -> Sweep:
+                progress: ProgressArg = None, scene: Any = None) -> Sweep:
     """BRF at signed view zeniths in the vertical plane of azimuth ``azimuth_deg``: one render of
     a copy of the job with the views at each |zenith| towards ``azimuth_deg`` (positive zeniths)
     and the opposite azimuth (negative ones). The job must have a brf sensor; it is not changed,
-    and its outputs are not written."""
+    and its outputs are not written. ``scene``: an :class:`ararat.Scene` to render instead of the
+    job's scene files (as :func:`ararat.render`)."""
     if not isinstance(job, Job):
         raise TypeError(f"a sweep takes an ararat.Job, not {type(job).__name__}")
     if job.sensor.type != "brf":
@@ -74,7 +75,7 @@ def plane_sweep(job: Job, view_zenith_deg: Iterable[float], azimuth_deg: float, 
     j.output.image = None
     j.sensor.view_zenith_deg = sorted(set(abs(float(z)) for z in zs))
     j.sensor.view_azimuth_deg = [a, opposite]
-    res = render(j, threads=threads, progress=progress)
+    res = render(j, threads=threads, progress=progress, scene=scene)
     rows = {}
     for i, (z, az) in enumerate(zip(res.view_zenith_deg, res.view_azimuth_deg)):
         rows[(round(float(z), 9), round(float(az) % 360.0, 9))] = i
@@ -88,17 +89,17 @@ def plane_sweep(job: Job, view_zenith_deg: Iterable[float], azimuth_deg: float, 
 
 
 def principal_plane(job: Job, view_zenith_deg: Iterable[float], threads: int = 0,
-                    progress: ProgressArg = None) -> Sweep:
+                    progress: ProgressArg = None, scene: Any = None) -> Sweep:
     """BRF along the principal plane: positive zeniths on the sun's side (the hot spot at
     +sun.zenith_deg), negative ones opposite (docs/job.md, conventions). See :func:`plane_sweep`."""
-    return plane_sweep(job, view_zenith_deg, job.sun.azimuth_deg, threads, progress)
+    return plane_sweep(job, view_zenith_deg, job.sun.azimuth_deg, threads, progress, scene)
 
 
 def orthogonal_plane(job: Job, view_zenith_deg: Iterable[float], threads: int = 0,
-                     progress: ProgressArg = None) -> Sweep:
+                     progress: ProgressArg = None, scene: Any = None) -> Sweep:
     """BRF along the plane perpendicular to the principal plane: positive zeniths towards
     sun.azimuth_deg + 90, negative ones towards sun.azimuth_deg - 90. See :func:`plane_sweep`."""
-    return plane_sweep(job, view_zenith_deg, job.sun.azimuth_deg + 90.0, threads, progress)
+    return plane_sweep(job, view_zenith_deg, job.sun.azimuth_deg + 90.0, threads, progress, scene)
 
 
 def plot_sweep(sweep: Sweep, path: str, title: Optional[str] = None) -> str:
@@ -124,6 +125,64 @@ def plot_sweep(sweep: Sweep, path: str, title: Optional[str] = None) -> str:
     ax.legend(fontsize=8)
     if title:
         ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def plot_polar(result: Result, path: str, band: int = 0, part: str = "brf", title: Optional[str] = None,
+               sun: Optional[Tuple[float, float]] = None) -> str:
+    """A polar plot of a result over the view hemisphere: radius the view zenith (0 at the
+    centre), angle the view azimuth clockwise from north at the top (the job's convention), colour
+    the BRF (``part``: ``brf`` or one of the parts, e.g. ``multiple``) of band ``band``. A result
+    over a grid of zeniths x azimuths is drawn as filled cells (the azimuths wrap around);
+    other view sets as coloured points. The sun's position (``sun`` = (zenith, azimuth), default
+    the job's) is marked; the hot spot is where the view meets it. Written with matplotlib's Agg
+    backend (PNG/PDF/SVG by extension); returns the path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    values = np.asarray(getattr(result, part))[:, band]
+    vz = np.asarray(result.view_zenith_deg, dtype=float)
+    va = np.asarray(result.view_azimuth_deg, dtype=float) % 360.0
+    fig = plt.figure(figsize=(6.4, 5.6))
+    ax = fig.add_subplot(projection="polar")
+    ax.set_theta_zero_location("N")
+    ax.set_theta_direction(-1)  # clockwise from north
+    zs, azs = np.unique(vz), np.unique(va)
+    grid = len(values) == len(zs) * len(azs) and len(azs) > 1 and len(zs) > 1
+    if grid:
+        table = {(z, a): v for z, a, v in zip(vz, va, values)}
+        grid = len(table) == len(values)
+    if grid:
+        za = np.array([[table.get((z, a), np.nan) for a in azs] for z in zs])
+        # cell edges: midway between the values, azimuths wrapped
+        ae = np.concatenate([azs, [azs[0] + 360.0]])
+        a_mid = 0.5 * (ae[:-1] + ae[1:])
+        a_edges = np.radians(np.concatenate([[a_mid[-1] - 360.0], a_mid]))
+        z_edges = np.concatenate([[max(0.0, zs[0] - 0.5 * (zs[1] - zs[0]))], 0.5 * (zs[:-1] + zs[1:]),
+                                  [min(90.0, zs[-1] + 0.5 * (zs[-1] - zs[-2]))]])
+        mesh = ax.pcolormesh(a_edges, z_edges, za, shading="flat", cmap="viridis")  # cell i: azs[i]
+    else:
+        mesh = ax.scatter(np.radians(va), vz, c=values, s=60, cmap="viridis", edgecolors="k", linewidths=0.3)
+    if sun is None:
+        try:
+            sun = (float(result.job["sun"]["zenith_deg"]), float(result.job["sun"]["azimuth_deg"]))
+        except (KeyError, TypeError):
+            sun = None
+    if sun is not None:
+        ax.plot([np.radians(sun[1])], [sun[0]], marker="*", color="orange", markersize=16, markeredgecolor="k",
+                linestyle="none", label=f"sun ({sun[0]:g}, {sun[1]:g})")
+        ax.legend(loc="lower left", bbox_to_anchor=(-0.15, -0.12), fontsize=8)
+    ax.set_rlim(0, max(60.0, float(vz.max()) + 5.0))
+    ax.set_rlabel_position(135)
+    cb = fig.colorbar(mesh, ax=ax, pad=0.1, shrink=0.8)
+    nm = float(result.bands_nm[band])
+    cb.set_label(f"{part} at {nm:g} nm")
+    ax.set_title(title or f"{result.quantity.upper()} over the view hemisphere (radius: view zenith)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

@@ -541,14 +541,14 @@ JobSpec load_job(const std::string& path, const std::vector<std::string>& overri
 
 /// Every constraint a job must meet to run, whether it was read from a file (the loader calls
 /// this last, after its own positioned checks) or built in code (Python, tests).
-void validate_job(const JobSpec& j) {
+void validate_job(const JobSpec& j, bool scene_file_required) {
     const std::string w = j.source.empty() ? "<job>" : j.source;
     auto fail = [&](const std::string& m) { throw JobError(w, 0, m); };
     auto finite = [](double v) { return std::isfinite(v); };
     auto rect_ok = [&](const std::array<double, 4>& t) {
         return finite(t[0]) && finite(t[1]) && finite(t[2]) && finite(t[3]) && t[2] > t[0] && t[3] > t[1];
     };
-    if (j.scene.objects.empty()) fail("scene.objects is required");
+    if (scene_file_required && j.scene.objects.empty()) fail("scene.objects is required");
     if (j.scene.tile && !rect_ok(*j.scene.tile))
         fail("scene.tile must be [xmin, ymin, xmax, ymax] with xmax > xmin and ymax > ymin");
     for (const auto& g : j.scene.ground_materials)

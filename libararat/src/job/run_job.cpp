@@ -317,9 +317,104 @@ std::string fmt_rect(const std::array<double, 4>& r) {
 
 }  // namespace
 
-RunResult run_job(const JobSpec& job, const RunOptions& opt) {
-    validate_job(job);
-    const auto t0 = std::chrono::steady_clock::now();
+/// The state of a prepared scene (io::PreparedScene): the description, the traced geometry
+/// built from it, and what the build learned of its DEMs for the renders' checks.
+struct PreparedScene::Impl {
+    SceneDescription d;
+    std::string name;
+    std::vector<std::string> warnings;
+    std::optional<SceneAdapter> geom;
+    double build_seconds = 0;
+    std::string dem_crs;  ///< the CRS of the first georeferenced DEM: the BRF maps' (GeoTIFF)
+    struct DemGrid {
+        std::uint32_t material;
+        int cols, rows;
+        std::string raster;      ///< the DEM's raster file
+        std::string scene_file;  ///< where its `dem` line is
+        int line;
+    };
+    std::vector<DemGrid> dem_grids;  ///< each DEM's material and raster size
+};
+
+PreparedScene::PreparedScene(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+PreparedScene::~PreparedScene() = default;
+const SceneDescription& PreparedScene::description() const { return impl_->d; }
+const std::string& PreparedScene::name() const { return impl_->name; }
+const std::vector<std::string>& PreparedScene::warnings() const { return impl_->warnings; }
+double PreparedScene::build_seconds() const { return impl_->build_seconds; }
+std::size_t PreparedScene::stored_primitives() const { return impl_->geom->stored_primitives(); }
+std::size_t PreparedScene::instanced_primitives() const { return impl_->geom->instanced_primitives(); }
+std::size_t PreparedScene::memory_bytes() const { return impl_->geom->memory_bytes(); }
+
+namespace {
+
+std::optional<tbb::global_control> thread_limit(int threads) {
+    std::optional<tbb::global_control> limit;
+    if (threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+    return limit;
+}
+
+}  // namespace
+
+std::shared_ptr<const PreparedScene> PreparedScene::build(SceneDescription d, std::string name, int threads) {
+    auto impl = std::make_unique<Impl>();
+    impl->d = std::move(d);
+    impl->name = std::move(name);
+    impl->warnings = impl->d.warnings;
+    const auto limit = thread_limit(threads);
+    const auto tb = std::chrono::steady_clock::now();
+    BuildSceneOptions bo;
+#if ARARAT_HAVE_GDAL
+    bo.load_dem = [](const DemDesc& dem) { return read_dem_raster(dem.filename); };
+#endif
+    Impl& m = *impl;
+    bo.check_dem = [&m](const DemDesc& dem, const DemRaster& r) {
+        if (m.dem_crs.empty() && r.georeferenced) m.dem_crs = r.crs_wkt;
+        const std::string where = dem.loc.file < m.d.files.size() ? m.d.files[dem.loc.file] : m.name;
+        m.dem_grids.push_back({dem.tag.material, r.cols, r.rows, dem.filename, where, int(dem.loc.line)});
+    };
+    impl->geom.emplace(impl->d, bo);
+    impl->build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tb).count();
+    return std::make_shared<const PreparedScene>(std::move(impl));
+}
+
+std::shared_ptr<const PreparedScene> PreparedScene::load(const JobSpec& job, int threads) {
+    if (job.scene.objects.empty()) throw JobError(job.source.empty() ? "<job>" : job.source, 0, "scene.objects is required");
+    ReadOptions ro;
+    ro.material_libraries = job.scene.materials;
+    return build(read_scene(job.scene.objects, ro), job.scene.objects, threads);
+}
+
+namespace {
+
+/// Bands and illumination: cheap, so that their errors come before the scene is read.
+struct Lighting {
+    WavebandSet bands;
+    Sun sun;
+    IsotropicSky sky;
+    std::optional<SkyMap> sky_map;
+    const SkyMap* map() const { return sky_map && sky_map->enabled() ? &*sky_map : nullptr; }
+};
+
+Lighting make_lighting(const JobSpec& job, RunResult& res) {
+    Lighting L;
+    L.bands = job.spectral.rsr.empty() ? WavebandSet::impulses(job.spectral.bands_nm) : read_rsr_file(job.spectral.rsr);
+    L.sun = Sun::from_angles(job.sun.zenith_deg, job.sun.azimuth_deg, job.sun.half_angle_deg, spectrum(job.sun.irradiance));
+    if (!job.sun.irradiance.file.empty())
+        check_spectrum_range(L.sun.irradiance, job.sun.irradiance.file + ": sun.irradiance", L.bands, res.warnings);
+    if (!job.sky.radiance.file.empty() && is_image_file(job.sky.radiance.file)) {
+        L.sky_map.emplace(load_sky_map(job.sky.radiance.file, L.bands.size()));
+    } else {
+        L.sky.radiance = spectrum(job.sky.radiance);
+        if (!job.sky.radiance.file.empty())
+            check_spectrum_range(L.sky.radiance, job.sky.radiance.file + ": sky.radiance", L.bands, res.warnings);
+    }
+    if (!L.sun.enabled() && !L.sky.enabled() && !L.map())
+        throw JobError(job.source, 0, "no light: sun.irradiance and sky.radiance are both zero");
+    return L;
+}
+
+RunResult start_result(const JobSpec& job, const RunOptions& opt) {
     RunResult res;
     res.version = kVersion;
     res.provenance.version = kVersion;
@@ -335,41 +430,56 @@ RunResult run_job(const JobSpec& job, const RunOptions& opt) {
     if (!job.output.image.empty())  // before the render, not after it
         throw JobError(job.source, 0, "output.image needs the OpenImageIO adapter (build with ARARAT_WITH_HEAVY)");
 #endif
+    return res;
+}
 
-    // 1. Bands and illumination (cheap; errors before the scene is read).
-    WavebandSet bands = job.spectral.rsr.empty() ? WavebandSet::impulses(job.spectral.bands_nm)
-                                                 : read_rsr_file(job.spectral.rsr);
+RunResult render_job(const JobSpec& job, const PreparedScene& scene, Lighting L, RunResult res,
+                     const RunOptions& opt, std::chrono::steady_clock::time_point t0);
+
+}  // namespace
+
+RunResult run_job(const JobSpec& job, const RunOptions& opt) {
+    validate_job(job);
+    const auto t0 = std::chrono::steady_clock::now();
+    RunResult res = start_result(job, opt);
+    Lighting L = make_lighting(job, res);  // 1. bands and illumination, before the scene
+    const int threads = opt.dump_rays_dir.empty() ? opt.threads : 1;
+    const auto scene = PreparedScene::load(job, threads);  // 2. the scene, read and built
+    return render_job(job, *scene, std::move(L), std::move(res), opt, t0);
+}
+
+RunResult run_job(const JobSpec& job, const PreparedScene& scene, const RunOptions& opt) {
+    validate_job(job, false);
+    const auto t0 = std::chrono::steady_clock::now();
+    JobSpec j = job;
+    if (j.scene.objects.empty()) j.scene.objects = scene.name();  // what the results echo
+    RunResult res = start_result(j, opt);
+    Lighting L = make_lighting(j, res);
+    return render_job(j, scene, std::move(L), std::move(res), opt, t0);
+}
+
+namespace {
+
+RunResult render_job(const JobSpec& job, const PreparedScene& scene, Lighting L, RunResult res,
+                     const RunOptions& opt, std::chrono::steady_clock::time_point t0) {
+    const WavebandSet& bands = L.bands;
+    const Sun& sun = L.sun;
+    const IsotropicSky& sky = L.sky;
+    const SkyMap* map = L.map();
     for (const auto& b : bands.bands) {
         res.bands_nm.push_back(b.centre_nm);
         res.band_names.push_back(b.name);
     }
-    const Sun sun = Sun::from_angles(job.sun.zenith_deg, job.sun.azimuth_deg, job.sun.half_angle_deg,
-                                     spectrum(job.sun.irradiance));
-    if (!job.sun.irradiance.file.empty())
-        check_spectrum_range(sun.irradiance, job.sun.irradiance.file + ": sun.irradiance", bands, res.warnings);
-    IsotropicSky sky;
-    std::optional<SkyMap> sky_map;
-    if (!job.sky.radiance.file.empty() && is_image_file(job.sky.radiance.file)) {
-        sky_map.emplace(load_sky_map(job.sky.radiance.file, bands.size()));
-    } else {
-        sky.radiance = spectrum(job.sky.radiance);
-        if (!job.sky.radiance.file.empty())
-            check_spectrum_range(sky.radiance, job.sky.radiance.file + ": sky.radiance", bands, res.warnings);
-    }
-    const SkyMap* map = sky_map && sky_map->enabled() ? &*sky_map : nullptr;
-    if (!sun.enabled() && !sky.enabled() && !map)
-        throw JobError(job.source, 0, "no light: sun.irradiance and sky.radiance are both zero");
     const bool sky_on = sky.enabled() || map;
     res.quantity = job.sensor.type == "perspective" ? "radiance"
                    : job.sensor.type == "albedo"    ? "albedo"
                    : sky_on                         ? "hdrf"
                                                     : "brf";
 
-    // 2. Scene and materials.
-    ReadOptions ro;
-    ro.material_libraries = job.scene.materials;
-    const SceneDescription d = read_scene(job.scene.objects, ro);
-    for (const auto& w : d.warnings) res.warnings.push_back(w);
+    // 2. Materials for the scene (they depend on the bands).
+    const PreparedScene::Impl& ps = scene.impl();
+    const SceneDescription& d = ps.d;
+    for (const auto& w : ps.warnings) res.warnings.push_back(w);
     const std::vector<char> used = materials_used_by_primitives(d);
     MaterialBuildOptions mopt;
     mopt.ground_materials = job.scene.ground_materials;
@@ -377,29 +487,22 @@ RunResult run_job(const JobSpec& job, const RunOptions& opt) {
     mopt.load_dn_image = load_dn_image;
     mopt.load_image = load_float_image;
     const MaterialTable mats = build_materials(d, used, bands, mopt, res.warnings);
-    std::optional<tbb::global_control> limit;
+    // a class raster (a material map on the DEM) must be on the DEM's grid, texel per sample
+    // (and so must a reflectance raster)
+    for (const auto& g : ps.dem_grids)
+        if (const auto [cols, rows] = mats.texel_grid(g.material); cols > 0 && (cols != g.cols || rows != g.rows))
+            throw GeometryError(g.scene_file, g.line,
+                                "dem: " + g.raster + ": the DEM has " + std::to_string(g.cols) + " x " +
+                                    std::to_string(g.rows) + " samples but its material map '" +
+                                    mats.entry(g.material).name + "' has " + std::to_string(cols) + " x " +
+                                    std::to_string(rows) + " texels: a class or reflectance raster must be on the DEM's grid");
     const int threads = opt.dump_rays_dir.empty() ? opt.threads : 1;
-    if (threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+    const auto limit = thread_limit(threads);
     res.stats.threads = threads > 0 ? threads : int(tbb::this_task_arena::max_concurrency());
     res.provenance.threads = res.stats.threads;
-    const auto tb = std::chrono::steady_clock::now();
-    BuildSceneOptions bo;
-#if ARARAT_HAVE_GDAL
-    bo.load_dem = [](const DemDesc& dem) { return read_dem_raster(dem.filename); };
-#endif
-    std::string dem_crs;  // the CRS of the first georeferenced DEM: the BRF maps' (GeoTIFF)
-    bo.check_dem = [&](const DemDesc& dem, const DemRaster& r) {
-        if (dem_crs.empty() && r.georeferenced) dem_crs = r.crs_wkt;
-        // a class raster (a material map on the DEM) must be on the DEM's grid, texel per sample
-        // (and so must a reflectance raster)
-        if (const auto [cols, rows] = mats.texel_grid(dem.tag.material); cols > 0 && (cols != r.cols || rows != r.rows))
-            throw JobError(dem.filename, 0, "the DEM has " + std::to_string(r.cols) + " x " + std::to_string(r.rows) +
-                                                " samples but its material map '" + mats.entry(dem.tag.material).name +
-                                                "' has " + std::to_string(cols) + " x " + std::to_string(rows) +
-                                                " texels: a class or reflectance raster must be on the DEM's grid");
-    };
-    const SceneAdapter geom(d, bo);
-    res.stats.build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tb).count();
+    const SceneAdapter& geom = *ps.geom;
+    const std::string& dem_crs = ps.dem_crs;
+    res.stats.build_seconds = ps.build_seconds;
     res.stats.scene_primitives = geom.instanced_primitives();
     res.stats.stored_primitives = geom.stored_primitives();
     res.stats.memory_bytes = geom.memory_bytes();
@@ -587,5 +690,7 @@ RunResult run_job(const JobSpec& job, const RunOptions& opt) {
         if (opt.warn) opt.warn(w);
     return res;
 }
+
+}  // namespace
 
 }  // namespace ararat::io

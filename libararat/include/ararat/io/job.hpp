@@ -90,7 +90,9 @@ JobSpec parse_job(const std::string& toml_text, const std::string& path,
                   const std::vector<std::string>& overrides = {});
 
 /// Checks a job built in code (the same checks as the loader, without source lines).
-void validate_job(const JobSpec& job);
+/// `scene_file_required`: false when the scene is given in memory (io::PreparedScene, a
+/// Python ararat.Scene), so that scene.objects may be empty.
+void validate_job(const JobSpec& job, bool scene_file_required = true);
 
 /// The fully resolved job as JSON text (defaults filled in), as echoed in results.
 std::string job_to_json(const JobSpec& job);

@@ -5,11 +5,13 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "ararat/io/job.hpp"
+#include "ararat/io/scene_description.hpp"
 
 namespace ararat::io {
 
@@ -98,10 +100,50 @@ struct RunOptions {
     std::string dump_rays_dir;
 };
 
+/// A scene read and built for tracing (its acceleration structure, DEM rasters loaded), kept
+/// apart from any job so that one scene serves many renders: other suns, views, bands, sampling
+/// (Python re-renders, sweeps). Immutable once made; a shared_ptr to it may be used by several
+/// renders at once. The materials are not in it: they depend on the job's bands and are built
+/// by each render (from description()).
+class PreparedScene {
+public:
+    struct Impl;
+    /// Reads job.scene.objects with job.scene.materials (io::read_scene) and builds it.
+    /// `threads`: as RunOptions::threads (0: all cores).
+    static std::shared_ptr<const PreparedScene> load(const JobSpec& job, int threads = 0);
+    /// Builds a description made in memory (a Python ararat.Scene, synthetic canopies).
+    /// `name` stands for the scene file in messages and in the results' job echo.
+    static std::shared_ptr<const PreparedScene> build(SceneDescription d, std::string name, int threads = 0);
+
+    const SceneDescription& description() const;
+    /// The scene file, or the name given to build().
+    const std::string& name() const;
+    /// Reader warnings ("file:line: message"), copied into each render's results.
+    const std::vector<std::string>& warnings() const;
+    double build_seconds() const;
+    std::size_t stored_primitives() const;
+    std::size_t instanced_primitives() const;
+    std::size_t memory_bytes() const;
+    const Impl& impl() const { return *impl_; }
+
+    explicit PreparedScene(std::unique_ptr<Impl> impl);
+    ~PreparedScene();
+    PreparedScene(const PreparedScene&) = delete;
+    PreparedScene& operator=(const PreparedScene&) = delete;
+
+private:
+    std::unique_ptr<Impl> impl_;
+};
+
 /// Loads the scene, runs the job and writes its outputs (output.json, output.image).
 /// Throws ararat::Error subclasses ("file:line: message") before any tracing starts for bad
 /// input. Results are bitwise identical for any thread count with the same seed.
 RunResult run_job(const JobSpec& job, const RunOptions& options = {});
+
+/// Runs the job on a scene already prepared (job.scene.objects and scene.materials are not
+/// read; scene.periodic, tile and ground_materials apply) and writes its outputs. The same
+/// results, bit for bit, as run_job(job) when `scene` was loaded from the job's files.
+RunResult run_job(const JobSpec& job, const PreparedScene& scene, const RunOptions& options = {});
 
 /// The results JSON text (docs/results.md).
 std::string results_to_json(const RunResult& r);

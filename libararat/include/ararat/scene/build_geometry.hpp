@@ -62,7 +62,8 @@ struct BuildSceneOptions {
     /// re-centring off (traced coordinates = file coordinates).
     double recentre_grid_m = 1.0;
     /// Reads the raster of a `dem` object (io::read_dem_raster; throws ararat::Error naming the
-    /// file). Scenes with `dem` objects need it.
+    /// file). Scenes with `dem` objects need it, except for DEMs given in memory
+    /// (DemDesc::raster), which are used as they are.
     std::function<DemRaster(const DemDesc&)> load_dem;
     /// Optional check of a raster against what else the scene says of it (e.g. that a class
     /// raster is on the DEM's grid); throws ararat::Error or std::exception with a message.
@@ -262,11 +263,11 @@ SceneGeometry build_scene_geometry(const SceneDescription& d, const BuildSceneOp
     PrimitiveSources src;
     src.dem_raster = [&](const DemDesc& dem) -> std::optional<DemRaster> {
         const std::string file = dem.loc.file < d.files.size() ? d.files[dem.loc.file] : "<scene>";
-        if (!o.load_dem)
+        if (!o.load_dem && !dem.raster)
             throw GeometryError(file, int(dem.loc.line), "dem objects need a raster reader, and this program has none "
                                                          "(build with the GDAL adapter)");
         try {
-            DemRaster r = o.load_dem(dem);
+            DemRaster r = dem.raster ? *dem.raster : o.load_dem(dem);
             if (o.check_dem) o.check_dem(dem, r);
             return r;
         } catch (const std::exception& e) {

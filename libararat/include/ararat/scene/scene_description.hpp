@@ -12,6 +12,9 @@
 /// the layers below it; io/scene_description.hpp gives the same types their io:: names.
 #include <cstddef>
 #include <cstdint>
+#include <functional>
+#include <memory>
+#include <stdexcept>
 #include <limits>
 #include <string>
 #include <tuple>
@@ -51,21 +54,6 @@ struct EllipsoidDesc { std::uint32_t base; Vec3d semi_axes; PrimTag tag; };
 struct SpheroidDesc { std::uint32_t base, tip; double radius; PrimTag tag; };
 /// `plane n p`: normal-direction vertex n, point vertex p.
 struct PlaneDesc { std::uint32_t normal, point; PrimTag tag; };
-/// `dem -filename FILE [-extent ex ey] [-origin x y [z]] [-v s] [-fill h]`: a raster height field. The
-/// raster is read when the scene is built (io::read_dem_raster; placement: scene/dem.hpp).
-struct DemDesc {
-    std::string filename;  ///< resolved path
-    double extent_x = 0, extent_y = 0;  ///< 0: not given
-    Vec3d origin{0, 0, 0};
-    bool origin_given = false;  ///< `-origin` was given
-    double vertical_scale = 1.0;
-    /// `-fill h`: nodata samples take the height h (raster units, before -v); NaN (the
-    /// default): nodata cells are holes that rays pass through.
-    double fill = std::numeric_limits<double>::quiet_NaN();
-    PrimTag tag;
-    SourceLoc loc;
-};
-
 /// The heights of a DEM raster, as read (io::read_dem_raster; docs/terrain.md). The
 /// geotransform is GDAL's, corner-based: pixel (col, row) covers [x0 + col dx, x0 + (col + 1) dx]
 /// x [y0 + row dy, y0 + (row + 1) dy] (dy < 0 for a north-up raster), and its height is sampled
@@ -87,6 +75,36 @@ struct DemRaster {
     double centre_x(int col) const { return x0 + (col + 0.5) * dx; }
     double centre_y(int row) const { return y0 + (row + 0.5) * dy; }
 };
+
+/// `dem -filename FILE [-extent ex ey] [-origin x y [z]] [-v s] [-fill h]`: a raster height field. The
+/// raster is read when the scene is built (io::read_dem_raster; placement: scene/dem.hpp).
+struct DemDesc {
+    std::string filename;  ///< resolved path
+    double extent_x = 0, extent_y = 0;  ///< 0: not given
+    Vec3d origin{0, 0, 0};
+    bool origin_given = false;  ///< `-origin` was given
+    double vertical_scale = 1.0;
+    /// `-fill h`: nodata samples take the height h (raster units, before -v); NaN (the
+    /// default): nodata cells are holes that rays pass through.
+    double fill = std::numeric_limits<double>::quiet_NaN();
+    /// A raster given in memory (a DEM made from an array, in Python): used instead of reading
+    /// `filename`, which then only names it. Shared, immutable.
+    std::shared_ptr<const DemRaster> raster;
+    PrimTag tag;
+    SourceLoc loc;
+};
+
+/// `load` with the rasters given in memory taken first (DemDesc::raster): what the tools that
+/// take a raster loader (canopy structure, statistics, VTK) are handed by callers whose
+/// scenes may hold in-memory DEMs. An empty `load` reads none from files.
+inline std::function<DemRaster(const DemDesc&)> with_memory_rasters(std::function<DemRaster(const DemDesc&)> load) {
+    return [load = std::move(load)](const DemDesc& dem) -> DemRaster {
+        if (dem.raster) return *dem.raster;
+        if (!load) throw std::runtime_error("no raster reader in this program (build with the GDAL adapter)");
+        return load(dem);
+    };
+}
+
 
 /// A `!{ ... !}` box. Group 0 is the implicit root of the top file.
 struct GroupDesc {
