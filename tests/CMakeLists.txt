@@ -14,7 +14,7 @@ set(ARARAT_TEST_DATA ${CMAKE_SOURCE_DIR}/tests/data)
 # build without the others.
 set(ARARAT_TEST_DEPS_reader  ararat::scene_io)
 set(ARARAT_TEST_DEPS_info    ararat::scene_io)
-set(ARARAT_TEST_DEPS_scene   ararat::scene_io)
+set(ARARAT_TEST_DEPS_scene   ararat::scene_io ararat::job ararat::image)
 set(ARARAT_TEST_DEPS_job     ararat::job ararat::scene_io ararat::image)
 set(ARARAT_TEST_DEPS_render  ararat::job ararat::scene_io ararat::image)
 set(ARARAT_TEST_DEPS_gdal    ararat::gdal ararat::hipl)
