@@ -21,6 +21,7 @@
 #include "ararat/io/results.hpp"
 #include "ararat/io/scene_reader.hpp"
 #include "ararat/io/scene_writer.hpp"
+#include "ararat/scene/synthetic.hpp"
 #include "catch.hpp"
 #include "test_reader_util.hpp"
 
@@ -543,6 +544,20 @@ clone 3 0 0 Transform 1 0 0 0 1 0 0 0 2 c
     CHECK(d.groups[2].name == "a");
     TempDir dir;
     round_trip(d, dir.path / "s.obj", {});
+}
+
+TEST_CASE("scene_writer: synthetic canopies, of discs and of triangles, read back the same", "[writer]") {
+    TempDir dir;
+    ReadOptions ro;
+    ro.require_materials = false;  // "leaf" and "soil" are names the canopy uses, not definitions
+    for (bool triangles : {false, true}) {
+        SceneDescription d = reader_test::parse("", false);  // the built-ins only
+        synthetic::CanopyParams p;
+        p.tile_x = p.tile_y = 4;
+        p.triangles = triangles;
+        REQUIRE(synthetic::add_poisson_canopy(d, p) > 1000);
+        round_trip(d, dir.path / (triangles ? "triangles.obj" : "discs.obj"), ro);
+    }
 }
 
 TEST_CASE("scene_writer: coordinates are written exactly (17 digits), or to the precision asked", "[writer]") {
