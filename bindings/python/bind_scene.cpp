@@ -15,6 +15,7 @@
 #include "ararat/core/error.hpp"
 #include "ararat/io/results.hpp"
 #include "ararat/io/scene_reader.hpp"
+#include "ararat/io/scene_writer.hpp"
 #include "ararat/tools/canopy_structure.hpp"
 #if ARARAT_HAVE_GDAL
 #include "ararat/io/dem_source.hpp"
@@ -448,6 +449,29 @@ void bind_scene(py::module_& m) {
                  for (const auto& g : s.d.groups) out.push_back(g.name);
                  return out;
              })
+        .def(
+            "write",
+            [](const S& s, const std::string& path, const std::string& matlib, bool relative, int precision) {
+                io::WriteSceneOptions o;
+                o.matlib = matlib;
+                o.paths = relative ? io::PathStyle::relative : io::PathStyle::absolute;
+                o.precision = precision;
+#if ARARAT_HAVE_GDAL
+                o.write_dem_raster = [](const DemRaster& r, const std::string& file) {
+                    io::GeoRaster g;
+                    g.cols = r.cols, g.rows = r.rows;
+                    g.band_names = {"height"};
+                    g.data = r.heights;
+                    g.geotransform = {r.x0, r.dx, 0.0, r.y0, 0.0, r.dy};
+                    g.crs_wkt = r.crs_wkt;
+                    g.area_or_point = r.area_or_point;
+                    io::write_geotiff(file, g);
+                };
+#endif
+                return io::write_scene(s.d, path, o).files;
+            },
+            py::arg("path"), py::arg("matlib") = std::string(), py::arg("relative") = true, py::arg("precision") = 17,
+            "writes the scene in the extended Wavefront dialect (io::write_scene); returns the files written")
         .def_property_readonly("files", [](const S& s) { return s.d.files; })
         .def_property_readonly("warnings", [](const S& s) { return s.d.warnings; })
         .def(

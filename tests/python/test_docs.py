@@ -28,3 +28,8 @@ def test_python_md_examples_run(tmp_path, monkeypatch, capsys):
     assert "brf bidirectional reflectance factor" in out
     assert os.path.getsize(tmp_path / "out" / "python-doc" / "pp.png") > 1000
     assert os.path.exists(tmp_path / "out" / "python-doc" / "canopy.nc")
+    # scenes from numpy, generators, structure, plots
+    assert "<ararat.Scene 'two-layer discs': 1 triangles, 2000 discs, 1 planes; 50 clones, 4 materials>" in out
+    assert "9549 2.9999" in out and "144 0.919" in out and "0.919 41.7" in out
+    assert os.path.getsize(tmp_path / "out" / "python-doc" / "polar.png") > 1000
+    assert os.path.exists(tmp_path / "out" / "python-doc" / "scene" / "discs.matlib")

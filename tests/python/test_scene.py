@@ -241,3 +241,56 @@ def test_the_cli_renders_what_python_renders(tmp_path):
     py = ararat.render(again, progress=False, scene=ararat.load_scene(job))
     assert [v["brf"] for v in cli["views"]] == py.brf.tolist()
     assert [v["stderr"] for v in cli["views"]] == py.stderr.tolist()
+
+
+def test_written_scenes_read_back_and_render_the_same_bit_for_bit(tmp_path):
+    """Scene.write then Scene.read: a generated maize field (prototypes, clones, triangles,
+    cylinders, a plane) and a DEM made from an array give the renders of the scenes in memory."""
+    field = ararat.scenes.maize_field(rows=3, plants_per_row=4, models=2, seed=3)
+    os.makedirs(tmp_path / "maize")
+    files = field.write(tmp_path / "maize" / "field.obj")
+    assert files[0].endswith("field.obj") and files[1].endswith("field.matlib")
+    back = ararat.Scene.read(tmp_path / "maize" / "field.obj")
+    assert back.counts == field.counts
+    job = small_job(**{"sampling.rays_per_view": 3000})
+    job.scene.periodic = True
+    job.scene.tile = list(field.tile)
+    a = ararat.render(job, scene=field, progress=False)
+    b = ararat.render(job, scene=back, progress=False)
+    assert np.array_equal(a.brf, b.brf) and np.array_equal(a.stderr, b.stderr)
+    assert a.brf.min() > 0
+    if getattr(ararat._ararat, "has_gdal", False):
+        s = ararat.Scene("hill")
+        s.material("grass", reflectance=[0.05, 0.4], wavelengths_nm=[500, 800])
+        x = np.linspace(-1, 1, 40)
+        h = (20 * np.exp(-4 * (x[None] ** 2 + x[:, None] ** 2))).astype(np.float32)
+        h[3, 5] = np.nan  # a hole
+        s.dem(h, (1000.0, 5.0, 0.0, 2000.0, 0.0, -5.0), material="grass", crs=32631)
+        files = s.write(tmp_path / "hill.obj")
+        assert any(f.endswith("hill.dem1.tif") for f in files)
+        back = ararat.Scene.read(tmp_path / "hill.obj")
+        job = small_job(**{"sampling.rays_per_view": 3000})
+        job.spectral.bands_nm = [550, 700]
+        a = ararat.render(job, scene=s, progress=False)
+        b = ararat.render(job, scene=back, progress=False)
+        assert np.array_equal(a.brf, b.brf)
+        assert a.brf.min() > 0
+
+
+def test_a_written_scene_is_what_the_cli_renders(tmp_path):
+    """A generated canopy written to files, rendered by the ararat program from a job file, and
+    the same canopy rendered from memory: the same numbers."""
+    if not os.path.exists(BIN):
+        pytest.skip("the ararat program is not built")
+    s = ararat.scenes.homogeneous_canopy(lai=2, tile=3, leaf_radius=0.08, seed=6)
+    s.write(tmp_path / "c.obj")
+    job = small_job(**{"sampling.rays_per_view": 3000})
+    job.scene.periodic = True
+    job.scene.tile = list(s.tile)
+    mem = ararat.render(job, scene=s, progress=False)
+    job.scene.objects = str(tmp_path / "c.obj")
+    job.output.json = str(tmp_path / "r.json")
+    (tmp_path / "job.toml").write_text(job.to_toml())
+    subprocess.run([BIN, "render", str(tmp_path / "job.toml"), "--quiet"], check=True)
+    cli = json.loads((tmp_path / "r.json").read_text())
+    assert [v["brf"] for v in cli["views"]] == mem.brf.tolist()

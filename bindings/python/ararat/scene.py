@@ -126,14 +126,22 @@ class Scene:
         libraries ``materials`` (as ``scene.materials`` of a job)."""
         return cls(_native=_ararat.NativeScene.read(os.fspath(path), [os.fspath(m) for m in materials]))
 
-    def write(self, path: Union[str, "os.PathLike[str]"], matlib: Optional[str] = None) -> List[str]:
-        """Writes the scene in the extended Wavefront dialect: the object file ``path`` and its
-        material library (``matlib``; default: ``path`` with ``.matlib``), with spectrum files
-        and DEM rasters beside them where needed; each file atomically. Returns the files
-        written. ``Scene.read`` of them gives this scene back."""
-        if not hasattr(self._native, "write"):
-            raise GeometryError("this build has no scene writer")
-        return list(self._native.write(os.fspath(path), "" if matlib is None else os.fspath(matlib)))
+    def write(self, path: Union[str, "os.PathLike[str]"], matlib: Optional[str] = None, relative: bool = True,
+              precision: int = 17) -> List[str]:
+        """Writes the scene in the extended Wavefront dialect (docs/scene-format.md, "Writing
+        scenes"): the object file ``path``, its material library (``matlib``; default: ``path``
+        with the extension ``.matlib``), tabulated spectra and material maps beside the library,
+        and each DEM made from an array as a GeoTIFF ``STEM.demK.tif`` beside the object file.
+        Files are named relative to the file naming them (``relative``) or absolute. Numbers are
+        exact (``precision`` 17 digits; fewer rounds the vertex coordinates). Every file goes to a
+        temporary first and is renamed when all are complete. Returns the files written.
+        ``Scene.read(path)`` gives this scene back: the same description, so the same renders to
+        the last bit. Missing parent folders are made."""
+        for f in (path, matlib):
+            if f is not None and os.path.dirname(os.fspath(f)):
+                os.makedirs(os.path.dirname(os.fspath(f)), exist_ok=True)
+        return list(self._native.write(os.fspath(path), "" if matlib is None else os.fspath(matlib), bool(relative),
+                                       int(precision)))
 
     def read_materials(self, path: Union[str, "os.PathLike[str]"]) -> None:
         """Loads a material library file (every keyword of docs/scene-format.md)."""

@@ -473,7 +473,16 @@ private:
     }
     void write(const DemDesc& p) {
         use(p.tag);
-        std::string s = "dem -filename " + path_ref(p.filename, obj_dir_, objects_);
+        std::string file = p.filename;
+        if (p.raster) {  // held in memory: a raster file beside the object file
+            const fs::path f = fs::path(obj_dir_) / (sanitize(fs::path(objects_).stem().string()) + ".dem" +
+                                                     std::to_string(++memory_dems_) + ".tif");
+            file = f.string();
+            if (claimed_.count(claim_key(file))) fail(file, "a file of the written scene would be written twice");
+            claim(file);
+            aux_.push_back({file, std::string(), p.raster});
+        }
+        std::string s = "dem -filename " + path_ref(file, obj_dir_, objects_);
         if (p.extent_x != 0 || p.extent_y != 0) s += " -extent" + r(p.extent_x) + r(p.extent_y);
         if (p.origin_given) s += " -origin" + r(p.origin.x) + r(p.origin.y) + r(p.origin.z);
         if (!same_bits(p.vertical_scale, 1.0)) s += " -v" + r(p.vertical_scale);
@@ -725,6 +734,7 @@ private:
     std::vector<SceneFile> aux_;
     bool placeholders_ = false;
     std::uint32_t written_ = 0;  ///< vertices written so far
+    int memory_dems_ = 0;        ///< DEMs held in memory written so far
     std::uint32_t material_ = kNone;  ///< the material in effect at this point of the file
     std::size_t depth_ = 0;
     std::vector<std::string> clone_name_;
@@ -768,21 +778,30 @@ std::vector<SceneFile> scene_files(const SceneDescription& d, const std::string&
 WrittenScene write_scene(const SceneDescription& d, const std::string& objects_path,
                          const WriteSceneOptions& options) {
     const std::vector<SceneFile> files = scene_files(d, objects_path, options);
+    for (const SceneFile& f : files)
+        if (f.raster && !options.write_dem_raster)
+            throw IoError(f.path, 0, "a DEM held in memory needs a raster writer (write_dem_raster: the GDAL adapter)");
+    // rasters first (their writer is atomic itself), then the text files, renamed together
+    for (const SceneFile& f : files)
+        if (f.raster) options.write_dem_raster(*f.raster, f.path);
     std::vector<std::string> temps;
+    std::vector<const SceneFile*> text;
+    for (const SceneFile& f : files)
+        if (!f.raster) text.push_back(&f);
     std::error_code ec;
     try {
-        for (const SceneFile& f : files) temps.push_back(write_temporary(f));
+        for (const SceneFile* f : text) temps.push_back(write_temporary(*f));
     } catch (...) {
         for (const std::string& t : temps) fs::remove(t, ec);
         throw;
     }
     // the files the library names first, the object file last: it never names a missing file
-    for (std::size_t i = files.size(); i-- > 0;) {
-        fs::rename(temps[i], files[i].path, ec);
+    for (std::size_t i = text.size(); i-- > 0;) {
+        fs::rename(temps[i], text[i]->path, ec);
         if (ec) {
             const std::string why = ec.message();
             for (std::size_t j = 0; j <= i; ++j) fs::remove(temps[j], ec);
-            throw IoError(files[i].path, 0, "cannot move the file into place: " + why);
+            throw IoError(text[i]->path, 0, "cannot move the file into place: " + why);
         }
     }
     WrittenScene w;

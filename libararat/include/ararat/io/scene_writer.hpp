@@ -26,6 +26,8 @@
 /// existing one. Errors: ararat::IoError (a file that cannot be written) and ararat::Error
 /// (what the format cannot express: a blank or '#' in a name or path, a non-finite number, an
 /// index out of range), naming the file.
+#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -46,11 +48,18 @@ struct WriteSceneOptions {
     /// as the same double. Every other number is always written exactly.
     int precision = 17;
     PathStyle paths = PathStyle::absolute;
+    /// Writes a DEM raster held in memory (DemDesc::raster, e.g. a DEM made from a numpy array)
+    /// to `path` as a file the reader reads back (the GDAL adapter's GeoTIFF writer). Such DEMs
+    /// are written as `dem -filename OBJSTEM.demK.tif` beside the object file (K from 1, in the
+    /// order of SceneDescription::dems); without this function write_scene refuses them.
+    std::function<void(const DemRaster& raster, const std::string& path)> write_dem_raster;
 };
 
-/// One file of a written scene: its path and its whole text.
+/// One file of a written scene: its path and its whole text, or (for a DEM held in memory) the
+/// raster to write there with WriteSceneOptions::write_dem_raster.
 struct SceneFile {
     std::string path, text;
+    std::shared_ptr<const DemRaster> raster;
 };
 
 /// What write_scene wrote.
