@@ -1,4 +1,6 @@
-// `ararat render JOB.toml [--set k=v]... [--threads N] [--seed S] [-o result.json]`
+// `ararat render JOB.toml [--set k=v]... [--threads N] [--seed S] [-o result.json] [--partial]`
+#include <csignal>
+
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -43,6 +45,19 @@ private:
     std::mutex m_;
     std::chrono::steady_clock::time_point last_{};
 };
+
+/// SIGINT / SIGTERM during a render: the render loop sees the flag before its next chunk of
+/// samples and stops within about a second (a second signal ends the program at once).
+std::atomic<bool> g_stop{false};
+std::atomic<int> g_signal{0};
+extern "C" void on_stop_signal(int sig) {
+    if (g_stop.exchange(true)) {
+        std::signal(sig, SIG_DFL);
+        std::raise(sig);
+        return;
+    }
+    g_signal.store(sig);
+}
 }  // namespace
 
 Action add_render(CLI::App& app, const GlobalOptions& g) {
@@ -53,6 +68,7 @@ Action add_render(CLI::App& app, const GlobalOptions& g) {
         long long seed = -1;
         std::string output;
         std::string dump_rays;
+        bool partial = false;
     };
     auto o = std::make_shared<Opts>();
     app.description(
@@ -71,6 +87,9 @@ Action add_render(CLI::App& app, const GlobalOptions& g) {
     app.add_option("--dump-rays", o->dump_rays,
                    "record the render's rays into DIR/rays_render_{closest,shadow}.bin for\n"
                    "`ararat bench --load-rays DIR --raysets render_closest,render_shadow` (one thread)");
+    app.add_flag("--partial", o->partial,
+                 "when stopped by SIGINT (Ctrl-C) or SIGTERM, write what was finished, marked\n"
+                 "\"partial\": true in the results (default: write nothing); the exit status is 130/143 either way");
     return [o, &g]() {
         std::vector<std::string> sets = o->sets;
         auto set_given = [&](const std::string& key) {
@@ -95,7 +114,32 @@ Action add_render(CLI::App& app, const GlobalOptions& g) {
         ro.warn = [&g](const std::string& w) {
             if (!g.quiet) std::cerr << "ararat: warning: " << w << "\n";
         };
-        const io::RunResult r = io::run_job(job, ro);
+        ro.stop = &g_stop;
+        ro.partial = o->partial;
+        g_stop.store(false);
+        std::signal(SIGINT, on_stop_signal);
+        std::signal(SIGTERM, on_stop_signal);
+        struct Restore {  // the default handlers again after the render, however it ends
+            ~Restore() {
+                std::signal(SIGINT, SIG_DFL);
+                std::signal(SIGTERM, SIG_DFL);
+            }
+        } restore;
+        io::RunResult r;
+        try {
+            r = io::run_job(job, ro);
+        } catch (const Interrupted& e) {
+            std::cerr << "ararat: stopped by signal " << g_signal.load() << ": " << e.message()
+                      << " (--partial writes what was finished)\n";
+            return 128 + g_signal.load();
+        }
+        if (r.partial) {
+            std::cerr << "ararat: stopped by signal " << g_signal.load() << ": partial results ("
+                      << r.stats.camera_paths << " camera paths)"
+                      << (job.output.json.empty() ? "" : " in " + job.output.json) << "\n";
+            if (job.output.json.empty()) std::cout << io::results_to_json(r);
+            return 128 + g_signal.load();
+        }
         if (!g.quiet) {
             std::cerr << "ararat: " << r.views.size() << " view(s), " << r.stats.camera_paths << " camera paths, "
                       << r.stats.rays_traced + r.stats.shadow_rays << " rays in " << r.stats.seconds << " s ("

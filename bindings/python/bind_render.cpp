@@ -79,10 +79,6 @@ py::array view(const py::handle& owner, const std::vector<T>& data, std::vector<
     return a;
 }
 
-/// Thrown by the progress hook inside the render loops once a stop was asked for; oneTBB
-/// cancels the loop and hands it to run_job's caller, so nothing is written.
-struct RenderCancelled {};
-
 std::unique_ptr<NativeResult> render(const io::JobSpec& job, int threads, const py::object& progress,
                                      double poll_seconds, const std::string& command_line,
                                      const std::shared_ptr<NativeScene>& scene) {
@@ -93,10 +89,8 @@ std::unique_ptr<NativeResult> render(const io::JobSpec& job, int threads, const 
     o.command_line = command_line;
     std::atomic<bool> cancel{false};
     std::atomic<double> fraction{0.0};
-    o.progress = [&](double f) {  // on the worker threads, after each chunk of paths
-        fraction.store(f, std::memory_order_relaxed);
-        if (cancel.load(std::memory_order_relaxed)) throw RenderCancelled{};
-    };
+    o.progress = [&](double f) { fraction.store(f, std::memory_order_relaxed); };  // worker threads
+    o.stop = &cancel;  // the render loop starts no chunk of paths once set
     std::mutex m;
     std::condition_variable cv;
     bool done = false;

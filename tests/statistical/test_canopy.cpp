@@ -50,7 +50,7 @@ TEST_CASE("Poisson canopy: hot-spot BRF of black leaves over white soil = P0(sun
         const PathTracer<PeriodicGeometry<test::TracedScene>> pt(pg, m, l.sun, IntegratorSettings{1, 1}, false);
         RenderCounts counts;
         const std::uint64_t n = 100000;
-        const auto r = render_brf(pt, {&l.bands, &l.sun, &l.sky}, {{sza, 45.0}}, c.target, 0, n, n, 21, 1,
+        const auto r = render_brf(pt, {&l.bands, &l.sun, &l.sky}, {{sza, 45.0}}, c.target, 0, n, 21, 1,
                                   test::tbb_for, counts);
         const double mu = std::cos(radians(sza));
         const Vec3d w = direction_from_angles(radians(sza), radians(45.0));
@@ -92,7 +92,7 @@ TEST_CASE("turbid single scattering of small-disc canopies away from the hot spo
         // views far from the hot spot: forward side and across
         const std::vector<ViewDirection> views{{0.0, 0.0}, {45.0, 180.0}, {60.0, 90.0}};
         RenderCounts counts;
-        const auto r = render_brf(pt, {&l.bands, &l.sun, &l.sky}, views, c.target, 0, 200000, 200000, 31, 1,
+        const auto r = render_brf(pt, {&l.bands, &l.sun, &l.sky}, views, c.target, 0, 200000, 31, 1,
                                   test::tbb_for, counts);
         const Vec3d sun_dir = l.sun.direction, w0 = -sun_dir;  // incoming propagation direction
         const double mu0 = sun_dir.z, G0 = c.G(sun_dir);

@@ -39,7 +39,7 @@ TEST_CASE("Lambertian plane: BRF = rho exactly at every view and sun angle", "[i
         PathTracer<test::BruteGeometry> pt(g, f.mats, f.sun, IntegratorSettings{1, 1}, false);
         const auto views = view_grid({0, 20, 45, 70, 85}, {0, 90, 300});
         RenderCounts counts;
-        const auto r = render_brf(pt, f.spec(), views, target_for(10, 1), 0, 2000, 2000, 7, 4, serial_for, counts);
+        const auto r = render_brf(pt, f.spec(), views, target_for(10, 1), 0, 2000, 7, 4, serial_for, counts);
         for (std::size_t v = 0; v < views.size(); ++v) {
             CHECK(r[v].total(0).mean == Approx(0.2).epsilon(1e-5));
             CHECK(r[v].total(1).mean == Approx(0.45).epsilon(1e-5));
@@ -64,7 +64,7 @@ TEST_CASE("Lambertian plane under sun and isotropic sky: HDRF = rho", "[integrat
         INFO("max_order " << max_order);
         PathTracer<test::BruteGeometry> pt(g, f.mats, f.sun, IntegratorSettings{max_order, 1}, true);
         RenderCounts counts;
-        const auto r = render_brf(pt, f.spec(), view_grid({0, 50}, {90}), target_for(5, 1), 0, 20000, 20000, 3, 4,
+        const auto r = render_brf(pt, f.spec(), view_grid({0, 50}, {90}), target_for(5, 1), 0, 20000, 3, 4,
                                   serial_for, counts);
         for (const auto& v : r) {
             // Cosine sampling of a Lambertian plane under an isotropic sky is a zero-variance
@@ -135,7 +135,7 @@ TEST_CASE("white furnace: conservative periodic canopy has albedo 1 and HDRF 1",
         f.sky.radiance = constant(1.0);
         PathTracer<PeriodicGeometry<test::BruteGeometry>> pt(pg, f.mats, f.sun, IntegratorSettings{0, 1}, true);
         RenderCounts counts;
-        const auto r = render_brf(pt, f.spec(), view_grid({0, 60}, {45}), target, 0, 3000, 3000, 13, 6, serial_for,
+        const auto r = render_brf(pt, f.spec(), view_grid({0, 60}, {45}), target, 0, 3000, 13, 6, serial_for,
                                   counts);
         for (const auto& v : r) {
             INFO("hdrf " << v.total(0).mean << " +- " << v.total(0).stderr_mean());
@@ -197,7 +197,7 @@ TEST_CASE("Lambertian plane under a non-uniform sky map: HDRF = rho", "[integrat
         SpectralSetup spec = f.spec();
         spec.sky_map = &sky;
         RenderCounts counts;
-        const auto r = render_brf(pt, spec, view_grid({0, 50}, {90}), target_for(5, 1), 0, 40000, 40000, 3, 4,
+        const auto r = render_brf(pt, spec, view_grid({0, 50}, {90}), target_for(5, 1), 0, 40000, 3, 4,
                                   serial_for, counts);
         for (const auto& v : r) {
             INFO("hdrf " << v.total(0).mean << " +- " << v.total(0).stderr_mean());

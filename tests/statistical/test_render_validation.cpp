@@ -445,24 +445,32 @@ TEST_CASE("branching ratio m = 3 estimates the same BRF as path tracing", "[rend
     }
 }
 
-TEST_CASE("target_rel_error adds rays until every BRF's SE / value is below it", "[render]") {
+TEST_CASE("target_rel_error: a pilot, then the rays each view needs for SE / value to meet it", "[render]") {
     Scratch s;
     write_black_sphere(s);
     const std::vector<std::string> job{"sensor.view_zenith_deg=[0, 40]", "sampling.rays_per_view=1000",
                                        "sampling.target_rel_error=0.004"};
     const auto r = s.run(kSphereJob, job);
+    REQUIRE(r.stats.adaptive);
+    CHECK(r.stats.pilot_paths == 2 * 1000);  // the default pilot: min(rays_per_view, 1024) per view
+    std::uint64_t rays = 0;
     for (const auto& v : r.views) {
         INFO("rays " << v.rays << " rel " << v.brf.stderr[0] / v.brf.value[0]);
         CHECK(v.rays > 1000);
-        CHECK(v.rays % 1000 == 0);
-        CHECK(v.brf.stderr[0] / v.brf.value[0] <= 0.004);
+        // n from the pilot's variance meets the target to within the pilot's own error (a 1000-ray
+        // pilot estimates the variance to a few per cent)
+        CHECK(v.brf.stderr[0] / v.brf.value[0] <= 0.004 * 1.1);
+        CHECK(v.brf.stderr[0] / v.brf.value[0] >= 0.004 * 0.9);  // and does not overshoot
+        rays += v.rays;
     }
+    CHECK(r.stats.camera_paths == rays + r.stats.pilot_paths);
     CHECK(r.warnings.empty());
     // a cap below what is needed: stops there and says so
     std::vector<std::string> capped_job = job;
     capped_job.push_back("sampling.max_rays_per_view=3000");
     const auto capped = s.run(kSphereJob, capped_job);
     CHECK(capped.views[0].rays == 3000);
+    CHECK(capped.stats.adaptive_at_max == 2);
     REQUIRE(!capped.warnings.empty());
-    CHECK(capped.warnings.back().find("not reached") != std::string::npos);
+    CHECK(capped.warnings.front().find("capped") != std::string::npos);
 }

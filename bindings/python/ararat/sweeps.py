@@ -73,8 +73,9 @@ def plane_sweep(job: Job, view_zenith_deg: Iterable[float], azimuth_deg: float, 
     j = job.copy()
     j.output.json = None   # the sweep's result stays in memory: never the job's files
     j.output.image = None
-    j.sensor.view_zenith_deg = sorted(set(abs(float(z)) for z in zs))
-    j.sensor.view_azimuth_deg = [a, opposite]
+    # one view per signed zenith (an explicit list: 2N - 1 views for -z..z, not the product of
+    # the zeniths and both azimuths); the engine renders a repeated view once
+    j.sensor.views = [[abs(float(z)), a if z >= 0 else opposite] for z in zs]
     res = render(j, threads=threads, progress=progress, scene=scene)
     rows = {}
     for i, (z, az) in enumerate(zip(res.view_zenith_deg, res.view_azimuth_deg)):

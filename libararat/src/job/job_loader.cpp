@@ -27,10 +27,10 @@ const std::map<std::string, std::set<std::string>>& schema() {
         {"spectral", {"bands_nm", "rsr"}},
         {"sun", {"zenith_deg", "azimuth_deg", "irradiance", "half_angle_deg"}},
         {"sky", {"radiance"}},
-        {"sensor", {"type", "view_zenith_deg", "view_azimuth_deg", "target", "reference_z", "position", "look_at",
-                    "fov_deg", "pixels", "samples_per_pixel"}},
-        {"sampling", {"rays_per_view", "max_order", "branching", "seed", "target_rel_error", "max_rays_per_view",
-                      "orders_tallied"}},
+        {"sensor", {"type", "view_zenith_deg", "view_azimuth_deg", "views", "target", "reference_z", "position",
+                    "look_at", "fov_deg", "pixels", "samples_per_pixel"}},
+        {"sampling", {"rays_per_view", "max_order", "branching", "seed", "target_rel_error", "target_abs_error",
+                      "max_rays_per_view", "pilot_rays", "orders_tallied"}},
         {"output", {"json", "image"}},
     };
     return s;
@@ -269,8 +269,11 @@ void warn_unused_keys(const Reader& r, const Where& w, JobSpec& j) {
     if (type != "brf") {
         unused("sensor", "view_zenith_deg", by);
         unused("sensor", "view_azimuth_deg", by);
-        unused("sampling", "target_rel_error", by + " (only brf sensors sample adaptively)");
-        unused("sampling", "max_rays_per_view", by);
+        unused("sensor", "views", by);
+    }
+    if (j.sampling.target_rel_error == 0 && j.sampling.target_abs_error == 0) {
+        unused("sampling", "max_rays_per_view", "without target_rel_error or target_abs_error");
+        unused("sampling", "pilot_rays", "without target_rel_error or target_abs_error");
     }
     if (type == "perspective") {
         unused("sensor", "target", by);
@@ -366,6 +369,20 @@ JobSpec read(const toml::table& root, const Where& w, const fs::path& base, bool
         j.sensor.view_azimuth_deg = r.numbers(*n, "sensor.view_azimuth_deg");
         if (j.sensor.view_azimuth_deg.empty()) throw w.at(*n, "sensor.view_azimuth_deg is empty");
     }
+    if (const toml::node* n = r.get("sensor", "views")) {
+        const char* syntax = "sensor.views must be a list of [zenith, azimuth] pairs, e.g. [[0, 0], [30, 90]]";
+        if (!n->is_array() || n->as_array()->empty()) throw w.at(*n, syntax);
+        for (auto&& e : *n->as_array()) {
+            const auto v = e.is_array() ? r.numbers(e, "sensor.views") : std::vector<double>{};
+            if (v.size() != 2) throw w.at(e, syntax);
+            if (!(v[0] >= 0 && v[0] < 90)) throw w.at(e, "sensor.views: zeniths must be in [0, 90) degrees");
+            if (!std::isfinite(v[1])) throw w.at(e, "sensor.views: azimuths must be finite");
+            j.sensor.views.push_back({v[0], v[1]});
+        }
+        for (const char* k : {"view_zenith_deg", "view_azimuth_deg"})
+            if (const toml::node* m = r.get("sensor", k))
+                throw w.at(*m, std::string("give either sensor.views or sensor.") + k + ", not both");
+    }
     r.fixed("sensor", "target", j.sensor.target);
     if (j.sensor.target) {
         const auto& t = *j.sensor.target;
@@ -411,9 +428,17 @@ JobSpec read(const toml::table& root, const Where& w, const fs::path& base, bool
         if (!(v >= 0 && v < 1)) throw w.at(n, "sampling.target_rel_error must be in [0, 1)");
         j.sampling.target_rel_error = v;
     });
+    r.number("sampling", "target_abs_error", [&](double v, const toml::node& n) {
+        if (!(v >= 0 && std::isfinite(v))) throw w.at(n, "sampling.target_abs_error must be finite and >= 0");
+        j.sampling.target_abs_error = v;
+    });
     r.integer("sampling", "max_rays_per_view", [&](std::int64_t v, const toml::node& n) {
         if (v < 0) throw w.at(n, "sampling.max_rays_per_view must be >= 0");
         j.sampling.max_rays_per_view = v;
+    });
+    r.integer("sampling", "pilot_rays", [&](std::int64_t v, const toml::node& n) {
+        if (v < 0 || v > (std::int64_t(1) << 32)) throw w.at(n, "sampling.pilot_rays must be in [0, 2^32] (0 = the default)");
+        j.sampling.pilot_rays = v;
     });
     r.integer("sampling", "orders_tallied", [&](std::int64_t v, const toml::node& n) {
         if (v < 0 || v > 32) throw w.at(n, "sampling.orders_tallied must be in [0, 32]");
@@ -467,13 +492,14 @@ const std::vector<Field>& fields() {
         ARARAT_JOB_FIELD(sun, half_angle_deg),
         ARARAT_JOB_FIELD(sky, radiance),
         ARARAT_JOB_FIELD(sensor, type), ARARAT_JOB_FIELD(sensor, view_zenith_deg),
-        ARARAT_JOB_FIELD(sensor, view_azimuth_deg), ARARAT_JOB_FIELD(sensor, target),
+        ARARAT_JOB_FIELD(sensor, view_azimuth_deg), ARARAT_JOB_FIELD(sensor, views), ARARAT_JOB_FIELD(sensor, target),
         ARARAT_JOB_FIELD(sensor, reference_z), ARARAT_JOB_FIELD(sensor, position), ARARAT_JOB_FIELD(sensor, look_at),
         ARARAT_JOB_FIELD(sensor, fov_deg), ARARAT_JOB_FIELD(sensor, pixels),
         ARARAT_JOB_FIELD(sensor, samples_per_pixel),
         ARARAT_JOB_FIELD(sampling, rays_per_view), ARARAT_JOB_FIELD(sampling, max_order),
         ARARAT_JOB_FIELD(sampling, branching), ARARAT_JOB_FIELD(sampling, seed),
-        ARARAT_JOB_FIELD(sampling, target_rel_error), ARARAT_JOB_FIELD(sampling, max_rays_per_view),
+        ARARAT_JOB_FIELD(sampling, target_rel_error), ARARAT_JOB_FIELD(sampling, target_abs_error),
+        ARARAT_JOB_FIELD(sampling, max_rays_per_view), ARARAT_JOB_FIELD(sampling, pilot_rays),
         ARARAT_JOB_FIELD(sampling, orders_tallied),
         ARARAT_JOB_FIELD(output, json), ARARAT_JOB_FIELD(output, image),
     };
@@ -576,6 +602,9 @@ void validate_job(const JobSpec& j, bool scene_file_required) {
         if (!(v >= 0 && v < 90)) fail("sensor.view_zenith_deg: zeniths must be in [0, 90) degrees");
     for (double v : j.sensor.view_azimuth_deg)
         if (!finite(v)) fail("sensor.view_azimuth_deg: azimuths must be finite");
+    for (const auto& v : j.sensor.views)
+        if (!(v[0] >= 0 && v[0] < 90) || !finite(v[1]))
+            fail("sensor.views: zeniths must be in [0, 90) degrees and azimuths finite");
     if (j.sensor.target && !rect_ok(*j.sensor.target))
         fail("sensor.target must be [xmin, ymin, xmax, ymax] with positive size");
     if (j.sensor.reference_z && !finite(*j.sensor.reference_z)) fail("sensor.reference_z must be finite");
@@ -596,9 +625,13 @@ void validate_job(const JobSpec& j, bool scene_file_required) {
         fail("sampling.branching > 1 needs a finite sampling.max_order (the ray tree grows as m^order)");
     if (!(j.sampling.target_rel_error >= 0 && j.sampling.target_rel_error < 1))
         fail("sampling.target_rel_error must be in [0, 1)");
-    // adaptive rounds index samples per view up to max_rays_per_view (default 64 x rays_per_view)
+    if (!(j.sampling.target_abs_error >= 0 && finite(j.sampling.target_abs_error)))
+        fail("sampling.target_abs_error must be finite and >= 0");
+    // adaptive samples per view are indexed up to pilot + max_rays_per_view (default 64 x the minimum)
     if (j.sampling.max_rays_per_view < 0 || j.sampling.max_rays_per_view > (std::int64_t(1) << 40))
         fail("sampling.max_rays_per_view must be in [0, 2^40] (0 = 64 x rays_per_view)");
+    if (j.sampling.pilot_rays < 0 || j.sampling.pilot_rays > (std::int64_t(1) << 32))
+        fail("sampling.pilot_rays must be in [0, 2^32] (0 = the default)");
     if (j.sampling.orders_tallied < 0 || j.sampling.orders_tallied > 32)
         fail("sampling.orders_tallied must be in [0, 32]");
     if (!j.output.image.empty()) {
@@ -630,7 +663,9 @@ std::string job_to_json(const JobSpec& j) {
         o["sensor"]["pixels"] = j.sensor.pixels;
         o["sensor"]["samples_per_pixel"] = j.sensor.samples_per_pixel;
     } else {
-        if (j.sensor.type == "brf") {
+        if (j.sensor.type == "brf" && !j.sensor.views.empty()) {
+            o["sensor"]["views"] = j.sensor.views;
+        } else if (j.sensor.type == "brf") {
             o["sensor"]["view_zenith_deg"] = j.sensor.view_zenith_deg;
             o["sensor"]["view_azimuth_deg"] = j.sensor.view_azimuth_deg;
         }
@@ -640,7 +675,9 @@ std::string job_to_json(const JobSpec& j) {
     o["sampling"] = {{"rays_per_view", j.sampling.rays_per_view}, {"max_order", j.sampling.max_order},
                      {"branching", j.sampling.branching}, {"seed", j.sampling.seed},
                      {"target_rel_error", j.sampling.target_rel_error},
+                     {"target_abs_error", j.sampling.target_abs_error},
                      {"max_rays_per_view", j.sampling.max_rays_per_view},
+                     {"pilot_rays", j.sampling.pilot_rays},
                      {"orders_tallied", j.sampling.orders_tallied}};
     o["output"] = {{"json", j.output.json}, {"image", j.output.image}};
     return o.dump();

@@ -98,6 +98,12 @@ std::string results_to_json(const RunResult& r) {
                   {"trace_seconds", r.stats.trace_seconds}, {"trace_cpu_seconds", r.stats.trace_cpu_seconds},
                   {"threads", r.stats.threads},             {"scene_primitives", r.stats.scene_primitives},
                   {"stored_primitives", r.stats.stored_primitives}, {"memory_bytes", r.stats.memory_bytes}};
+    if (r.stats.adaptive)
+        o["stats"]["adaptive"] = {{"pilot_paths", r.stats.pilot_paths},
+                                  {"capped", r.stats.adaptive_at_max},
+                                  {"missed", r.stats.adaptive_missed},
+                                  {"worst_error_ratio", r.stats.adaptive_worst_ratio}};
+    if (r.partial) o["partial"] = true;
     o["warnings"] = r.warnings;
     return o.dump(2) + "\n";
 }

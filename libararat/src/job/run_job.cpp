@@ -15,6 +15,7 @@
 #include "ararat/core/version.hpp"
 #include "ararat/image/hipl.hpp"
 #include "ararat/image/image_io.hpp"
+#include "ararat/integrator/adaptive.hpp"
 #include "ararat/integrator/periodic.hpp"
 #include "ararat/integrator/render.hpp"
 #include "ararat/io/dem_source.hpp"
@@ -156,6 +157,44 @@ SkyMap load_sky_map(const std::string& path, std::size_t n_bands) {
 #endif
 }
 
+/// The views of a brf sensor: sensor.views, or the product of the zenith and azimuth lists
+/// (zenith 0 once); each distinct view once (azimuths compared modulo 360, every azimuth of
+/// zenith 0 the same view), a warning naming how many repeats were dropped.
+std::vector<ViewDirection> resolve_views(const JobSpec& job, std::vector<std::string>& warnings) {
+    std::vector<ViewDirection> all;
+    if (!job.sensor.views.empty())
+        for (const auto& v : job.sensor.views) all.push_back({v[0], v[1]});
+    else
+        all = view_grid(job.sensor.view_zenith_deg, job.sensor.view_azimuth_deg);
+    std::vector<ViewDirection> out;
+    auto same = [](const ViewDirection& a, const ViewDirection& b) {
+        if (a.zenith_deg != b.zenith_deg) return false;
+        if (a.zenith_deg == 0) return true;
+        const double d = std::fmod(std::abs(a.azimuth_deg - b.azimuth_deg), 360.0);
+        return std::min(d, 360.0 - d) < 1e-9;
+    };
+    for (const auto& v : all)
+        if (std::none_of(out.begin(), out.end(), [&](const ViewDirection& o) { return same(o, v); })) out.push_back(v);
+    if (out.size() < all.size())
+        warnings.push_back(job.source + ": " + std::to_string(all.size() - out.size()) +
+                           " repeated view(s) rendered once (the same zenith and azimuth modulo 360, or zenith 0)");
+    return out;
+}
+
+/// The adaptive target of a job for a sensor whose streams take `minimum` samples each.
+AdaptiveTarget adaptive_target(const JobSpec& job, std::uint64_t minimum) {
+    AdaptiveTarget t;
+    t.rel = job.sampling.target_rel_error;
+    t.abs = job.sampling.target_abs_error;
+    t.min = minimum;
+    t.max = job.sampling.max_rays_per_view > 0 ? std::max(minimum, std::uint64_t(job.sampling.max_rays_per_view))
+                                               : 64 * minimum;
+    // the pilot: given, or an eighth of the minimum, at least 1024 samples (or the minimum)
+    t.pilot = job.sampling.pilot_rays > 0 ? std::uint64_t(job.sampling.pilot_rays)
+                                          : std::max(std::min<std::uint64_t>(minimum, 1024), minimum / 8);
+    return t;
+}
+
 template <class G>
 void render(const G& geom, const JobSpec& job, const MaterialTable& mats, const WavebandSet& bands,
             const Sun& sun, const IsotropicSky& sky, const SkyMap* sky_map, const TargetArea& target,
@@ -168,47 +207,29 @@ void render(const G& geom, const JobSpec& job, const MaterialTable& mats, const 
                                                         : 10;
     const PathTracer<G> tracer(geom, mats, sun, is, sky.enabled(), sky_map);
     const SpectralSetup spec{&bands, &sun, &sky, sky_map};
-    const ParallelFor pfor = tbb_parallel_for;
+    RenderControl ctl{tbb_parallel_for, opt.progress, opt.stop};
     RenderCounts counts;
+    AdaptiveReport report;
     const std::uint64_t seed = job.sampling.seed;
     res.e_total = spec.e_total();
+    const std::size_t nb = bands.size();
+    std::vector<TallyStats> acc;
+    AdaptiveTarget target_error;
     if (job.sensor.type == "brf") {
-        const auto views = view_grid(job.sensor.view_zenith_deg, job.sensor.view_azimuth_deg);
-        const std::uint64_t n = std::uint64_t(job.sampling.rays_per_view);
-        const std::uint64_t cap = job.sampling.max_rays_per_view > 0 ? std::uint64_t(job.sampling.max_rays_per_view) : 64 * n;
+        const BrfSensor sensor{resolve_views(job, res.warnings), target};
+        target_error = adaptive_target(job, std::uint64_t(job.sampling.rays_per_view));
         std::optional<BrfImages> images;
-        if (!job.output.image.empty()) images.emplace(job.sensor.pixels[0], job.sensor.pixels[1], views.size(), bands.size());
-        BrfImages* im = images ? &*images : nullptr;
-        std::vector<TallyStats> acc = render_brf(tracer, spec, views, target, 0, n, n, seed, is.orders_tallied, pfor,
-                                                 counts, opt.progress, im);
-        // target_rel_error: add rounds of n rays until every BRF's SE / value is small enough
-        std::uint64_t done = n;
-        auto converged = [&] {
-            for (const auto& a : acc)
-                for (std::size_t b = 0; b < bands.size(); ++b) {
-                    const double m = a.total(b).mean, se = a.total(b).stderr_mean();
-                    if (m > 0 && se / m > job.sampling.target_rel_error) return false;
-                }
-            return true;
-        };
-        while (job.sampling.target_rel_error > 0 && done < cap && !converged()) {
-            const std::uint64_t more = std::min(n, cap - done);
-            const auto extra = render_brf(tracer, spec, views, target, done, more, more, seed, is.orders_tallied,
-                                          pfor, counts, opt.progress, im);
-            for (std::size_t v = 0; v < views.size(); ++v) acc[v].merge(extra[v]);
-            done += more;
-        }
-        if (job.sampling.target_rel_error > 0 && !converged())
-            res.warnings.push_back("target_rel_error " + std::to_string(job.sampling.target_rel_error) +
-                                   " not reached within " + std::to_string(cap) + " rays per view");
-        for (std::size_t v = 0; v < views.size(); ++v)
-            res.views.push_back(view_result(acc[v], views[v].zenith_deg, views[v].azimuth_deg));
+        if (!job.output.image.empty())
+            images.emplace(job.sensor.pixels[0], job.sensor.pixels[1], sensor.views.size(), nb);
+        acc = render_adaptive(tracer, spec, sensor, target_error, seed, is.orders_tallied, ctl, counts, report,
+                              images ? &*images : nullptr);
+        for (std::size_t v = 0; v < sensor.views.size(); ++v)
+            res.views.push_back(view_result(acc[v], sensor.views[v].zenith_deg, sensor.views[v].azimuth_deg));
         if (images) {
             // one BRF map per view: bands, then their standard errors
-            const std::size_t nb = bands.size();
             res.image_width = images->width();
             res.image_height = images->height();
-            for (std::size_t v = 0; v < views.size(); ++v) {
+            for (std::size_t v = 0; v < sensor.views.size(); ++v) {
                 RunResult::Image img;
                 img.radiance.resize(std::size_t(images->width()) * std::size_t(images->height()) * nb);
                 img.stderr = img.radiance;
@@ -222,38 +243,55 @@ void render(const G& geom, const JobSpec& job, const MaterialTable& mats, const 
             }
         }
     } else if (job.sensor.type == "albedo") {
-        const TallyStats a = render_albedo(tracer, spec, target, std::uint64_t(job.sampling.rays_per_view), seed,
-                                           is.orders_tallied, pfor, counts, opt.progress);
-        res.albedo = estimate(a, &TallyStats::total);
-        res.views.push_back(view_result(a, 0, 0));
+        const AlbedoSensor sensor{target, seed};
+        target_error = adaptive_target(job, std::uint64_t(job.sampling.rays_per_view));
+        acc = render_adaptive(tracer, spec, sensor, target_error, seed, is.orders_tallied, ctl, counts, report);
+        res.albedo = estimate(acc.front(), &TallyStats::total);
+        res.views.push_back(view_result(acc.front(), 0, 0));
     } else {
         const auto& s = job.sensor;
-        const PerspectiveCamera cam = PerspectiveCamera::make(
-            Vec3d{s.position[0], s.position[1], s.position[2]} - offset,
-            Vec3d{s.look_at[0], s.look_at[1], s.look_at[2]} - offset, s.fov_deg, s.pixels[0], s.pixels[1],
-            job.source);
-        const auto pix = render_perspective(tracer, spec, cam, std::uint64_t(s.samples_per_pixel), seed,
-                                            is.orders_tallied, pfor, counts, opt.progress);
-        TallyStats all(bands.size(), is.orders_tallied);
-        const std::size_t nb = bands.size();
-        res.image_width = cam.width;
-        res.image_height = cam.height;
-        res.image_radiance.resize(pix.size() * nb);
-        res.image_stderr.resize(pix.size() * nb);
-        for (std::size_t p = 0; p < pix.size(); ++p) {
-            all.merge(pix[p]);
+        const CameraSensor sensor{PerspectiveCamera::make(Vec3d{s.position[0], s.position[1], s.position[2]} - offset,
+                                                          Vec3d{s.look_at[0], s.look_at[1], s.look_at[2]} - offset,
+                                                          s.fov_deg, s.pixels[0], s.pixels[1], job.source),
+                                  seed};
+        target_error = adaptive_target(job, std::uint64_t(s.samples_per_pixel));
+        acc = render_adaptive(tracer, spec, sensor, target_error, seed, is.orders_tallied, ctl, counts, report);
+        TallyStats all(nb, is.orders_tallied);
+        res.image_width = sensor.camera.width;
+        res.image_height = sensor.camera.height;
+        res.image_radiance.resize(acc.size() * nb);
+        res.image_stderr.resize(acc.size() * nb);
+        for (std::size_t p = 0; p < acc.size(); ++p) {
+            all.merge(acc[p]);
             for (std::size_t b = 0; b < nb; ++b) {
-                res.image_radiance[p * nb + b] = float(pix[p].total(b).mean);
-                res.image_stderr[p * nb + b] = float(pix[p].total(b).stderr_mean());
+                res.image_radiance[p * nb + b] = float(acc[p].total(b).mean);
+                res.image_stderr[p * nb + b] = float(acc[p].total(b).stderr_mean());
             }
         }
         res.views.push_back(view_result(all, 0, 0));
+    }
+    if (target_error.enabled()) {
+        res.stats.adaptive = true;
+        res.stats.pilot_paths = report.pilot_samples;
+        res.stats.adaptive_at_max = report.at_max;
+        res.stats.adaptive_missed = report.missed;
+        res.stats.adaptive_worst_ratio = report.worst_ratio;
+        const char* what = job.sensor.type == "perspective" ? " pixel(s)" : " view(s)";
+        if (report.at_max)
+            res.warnings.push_back("adaptive sampling: " + std::to_string(report.at_max) + what +
+                                   " needed more than max_rays_per_view = " + std::to_string(target_error.max) +
+                                   " samples and were capped");
+        if (report.missed)
+            res.warnings.push_back("adaptive sampling: " + std::to_string(report.missed) + what +
+                                   " missed the target error by more than 10 % (worst: " +
+                                   std::to_string(report.worst_ratio) + " x the target)");
     }
     res.stats.rays_traced = counts.counters.rays;
     res.stats.shadow_rays = counts.counters.shadow_rays;
     res.stats.depth_limited = counts.counters.depth_limited;
     res.stats.transparent_limited = counts.counters.transparent_limited;
     res.stats.camera_paths = counts.samples;
+    res.partial = counts.stopped;
 }
 
 }  // namespace
@@ -629,6 +667,9 @@ RunResult render_job(const JobSpec& job, const PreparedScene& scene, Lighting L,
         std::filesystem::create_directories(opt.dump_rays_dir);
         rec.write(opt.dump_rays_dir);
     }
+    if (res.partial && !opt.partial)
+        throw Interrupted(job.source.empty() ? scene.name() : job.source, 0,
+                          "the render was stopped before it finished; nothing was written");
     res.stats.trace_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_trace).count();
     res.stats.trace_cpu_seconds = double(std::clock() - c_trace) / CLOCKS_PER_SEC;
     res.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -39,5 +39,8 @@ class JobError : public Error { public: using Error::Error; };
 class IoError : public Error { public: using Error::Error; };
 /// Geometry rejected at load (degenerate primitive, singular transform).
 class GeometryError : public Error { public: using Error::Error; };
+/// A render stopped before it finished (a signal, Ctrl-C, a caller's stop flag); nothing was
+/// written.
+class Interrupted : public Error { public: using Error::Error; };
 
 }  // namespace ararat

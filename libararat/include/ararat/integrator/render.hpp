@@ -1,16 +1,14 @@
 #pragma once
 /// \file
-/// Render loops for the three sensors. Work is cut into fixed chunks of samples; every sample
-/// draws from its own counter-based stream keyed by (seed, view or pixel, sample index), and
-/// chunk results are merged in chunk order, so results are bitwise identical for any thread
-/// count (docs/architecture.md, determinism). Parallelism is injected (ParallelFor) to keep
-/// this header std-only; the job module passes a oneTBB loop.
-///
-/// Stratified dimensions (RSR wavelengths, albedo directions, pixel jitter) are paired by an
-/// independent keyed permutation of the stratum index per dimension (permute_index), never by
-/// the sample index itself: stratum i of one dimension tied to stratum i of another integrates
-/// along the diagonal instead of over the product, which biases any result whose spectral and
-/// angular (or spatial) variations do not separate.
+/// The render loop, one for every sensor (sensors/sensor.hpp): render_streams runs, for each
+/// stream of a sensor (a view, a pixel, the albedo estimate), a run of samples cut into fixed
+/// chunks; every sample draws from its own counter-based stream keyed by (seed, stream key,
+/// sample index), and chunk results are merged in chunk order, so results are bitwise identical
+/// for any thread count (docs/architecture.md, determinism). Chunks run in waves of bounded
+/// size, so memory does not grow with the number of samples. A stop flag ends a render after
+/// the chunks in flight, keeping what was finished. Parallelism is injected (ParallelFor) to
+/// keep this header std-only; the job module passes a oneTBB loop. render_brf, render_albedo
+/// and render_perspective are the loop with each sensor.
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -26,7 +24,7 @@
 #include "ararat/illumination/sun.hpp"
 #include "ararat/integrator/path_tracer.hpp"
 #include "ararat/integrator/tally.hpp"
-#include "ararat/sensors/brf_sensor.hpp"
+#include "ararat/sensors/sensor.hpp"
 
 namespace ararat {
 
@@ -96,19 +94,18 @@ struct SpectralSetup {
 struct RenderCounts {
     TraceCounters counters;
     std::uint64_t samples = 0;
+    bool stopped = false;  ///< the stop flag ended the render early (streams hold fewer samples)
 };
 
 inline constexpr std::uint64_t kChunk = 1024;
-/// Stream ids (RngStream's pixel key): views of a brf sensor use 0, 1, ..., the albedo sensor
-/// kAlbedoStream, pixel p of a camera kCameraStream + p (all below 2^48).
-inline constexpr std::uint64_t kAlbedoStream = 1ull << 40;
-inline constexpr std::uint64_t kCameraStream = 2ull << 40;
+/// Chunks per wave: the loop keeps one tally per chunk of a wave, whatever the sample count.
+inline constexpr std::size_t kWave = 256;
 
 /// Optional per-view BRF maps of a brf sensor: the target rectangle cut into width x height
 /// cells (column 0 at the west edge, row 0 at the north edge); each primary sample adds to the
 /// cell its target point falls in. Per cell and band a running mean and sum of squared
 /// deviations in double (RunningStat): no underflow for dark cells, no overflow for bright
-/// ones. Samples are added in sample order (render_brf buffers them per chunk and adds the
+/// ones. Samples are added in sample order (the loop buffers them per chunk and adds the
 /// chunks in order), so the maps are bitwise independent of the thread count.
 class BrfImages {
 public:
@@ -140,156 +137,152 @@ private:
     std::vector<RunningStat> stats_;
 };
 
-/// One reflectance-factor estimate per view (BRF with a sun, HDRF with sun + sky): n_rays
-/// uniform samples over the target. first_sample lets a caller add rounds (target_rel_error).
-template <class G>
-std::vector<TallyStats> render_brf(const PathTracer<G>& tracer, const SpectralSetup& spec,
-                                   const std::vector<ViewDirection>& views, const TargetArea& target,
-                                   std::uint64_t first_sample, std::uint64_t n_rays, std::uint64_t total_strata,
-                                   std::uint64_t seed, int orders, const ParallelFor& pfor, RenderCounts& counts,
-                                   const Progress& progress = {}, BrfImages* images = nullptr) {
+/// The samples of one stream a render runs: indices [first, first + count) of its random
+/// streams, as one run of `count` strata.
+struct StreamRun {
+    std::uint64_t first = 0, count = 0;
+};
+
+/// How a render runs: the parallel loop, progress (fraction of this render's chunks), and a
+/// stop flag (checked before each chunk: once set, no new chunk starts, and the render
+/// returns what the finished chunks hold with RenderCounts::stopped set).
+struct RenderControl {
+    ParallelFor pfor = serial_for;
+    Progress progress;
+    const std::atomic<bool>* stop = nullptr;
+};
+
+/// The render loop: for each stream k of the sensor, runs[k].count samples; returns one
+/// TallyStats per stream (reflectance factors scaled by pi / E_total per band, or radiance when
+/// sensor.radiance()). With `images`, each sample also goes to the cell of its target point.
+template <class G, Sensor S>
+std::vector<TallyStats> render_streams(const PathTracer<G>& tracer, const SpectralSetup& spec, const S& sensor,
+                                       const std::vector<StreamRun>& runs, std::uint64_t seed, int orders,
+                                       const RenderControl& ctl, RenderCounts& counts, BrfImages* images = nullptr) {
     const std::size_t nb = spec.bands->size();
-    const std::vector<double> e = spec.e_total();
-    std::vector<double> scale(nb);
-    for (std::size_t b = 0; b < nb; ++b) scale[b] = e[b] > 0 ? kPi / e[b] : 0.0;
-    const std::uint64_t chunks_per_view = (n_rays + kChunk - 1) / kChunk;
-    const std::size_t n_jobs = views.size() * chunks_per_view;
-    std::vector<TallyStats> partial(n_jobs, TallyStats(nb, orders));
-    std::vector<TraceCounters> partial_counts(n_jobs);
-    std::atomic<std::size_t> done{0};
-    // With images, chunks run in waves whose per-sample cell values are buffered and then
-    // added to the maps in chunk order (bounded memory: kWave chunks of samples).
-    constexpr std::size_t kWave = 64;
-    const std::size_t wave = images ? kWave : std::max<std::size_t>(1, n_jobs);
-    std::vector<std::vector<std::size_t>> cells(images ? wave : 0);
-    std::vector<std::vector<double>> values(images ? wave : 0);
-    for (std::size_t w0 = 0; w0 < n_jobs; w0 += wave) {
-        const std::size_t w1 = std::min(n_jobs, w0 + wave);
-        pfor(w1 - w0, [&](std::size_t jj) {
-            const std::size_t job = w0 + jj;
-            const std::size_t v = job / chunks_per_view;
-            const std::uint64_t c = job % chunks_per_view;
-            const Vec3d to_sensor = views[v].towards_sensor();
-            const std::uint64_t lo = first_sample + c * kChunk, hi = std::min(first_sample + n_rays, lo + kChunk);
+    std::vector<double> scale(nb, 1.0);
+    if (!sensor.radiance()) {
+        const std::vector<double> e = spec.e_total();
+        for (std::size_t b = 0; b < nb; ++b) scale[b] = e[b] > 0 ? kPi / e[b] : 0.0;
+    }
+    const std::size_t n_streams = sensor.streams();
+    // The render's chunks: with equal runs (a fixed count), round by round over the streams
+    // (chunk u is chunk u / n of stream u % n), so that a stopped render has every view in
+    // about equal measure; else stream after stream (chunk u of the render is chunk
+    // u - begin[k] of stream k). Either way each stream's chunks are merged in their order.
+    std::vector<std::uint64_t> begin(n_streams + 1, 0);
+    bool equal = true;
+    for (std::size_t k = 0; k < n_streams; ++k) {
+        begin[k + 1] = begin[k] + (runs[k].count + kChunk - 1) / kChunk;
+        equal = equal && runs[k].count == runs[0].count;
+    }
+    const std::uint64_t n_chunks = begin[n_streams];
+    auto locate = [&](std::uint64_t u, std::size_t& k, std::uint64_t& c) {
+        if (equal) {
+            k = std::size_t(u % n_streams);
+            c = u / n_streams;
+        } else {
+            k = std::size_t(std::upper_bound(begin.begin(), begin.end(), u) - begin.begin() - 1);
+            c = u - begin[k];
+        }
+    };
+    std::vector<TallyStats> out(n_streams, TallyStats(nb, orders));
+    std::vector<TallyStats> partial(std::size_t(std::min<std::uint64_t>(n_chunks, kWave)), TallyStats(nb, orders));
+    std::vector<TraceCounters> partial_counts(partial.size());
+    std::vector<std::uint64_t> partial_samples(partial.size());
+    std::vector<std::vector<std::size_t>> cells(images ? partial.size() : 0);
+    std::vector<std::vector<double>> values(images ? partial.size() : 0);
+    std::atomic<std::uint64_t> done{0};
+    auto stopping = [&] { return ctl.stop && ctl.stop->load(std::memory_order_relaxed); };
+    for (std::uint64_t w0 = 0; w0 < n_chunks && !counts.stopped; w0 += kWave) {
+        const std::uint64_t w1 = std::min(n_chunks, w0 + kWave);
+        ctl.pfor(std::size_t(w1 - w0), [&](std::size_t jj) {
+            TallyStats& acc = partial[jj];
+            acc = TallyStats(nb, orders);
+            partial_counts[jj] = {};
+            partial_samples[jj] = 0;
             if (images) {
                 cells[jj].clear();
                 values[jj].clear();
             }
-            for (std::uint64_t i = lo; i < hi; ++i) {
-                RngStream rng(seed, std::uint64_t(v), i, 0);
-                RngStream rng_wl(seed, std::uint64_t(v), i, 1);
-                const PathLight light = spec.light_for(i, total_strata, rng_wl);
-                const double u1 = rng.next_double(), u2 = rng.next_double();
+            if (stopping()) return;
+            std::size_t k = 0;
+            std::uint64_t c = 0;
+            locate(w0 + jj, k, c);
+            const StreamRun& run = runs[k];
+            const std::uint64_t lo = c * kChunk, hi = std::min(run.count, lo + kChunk);
+            const std::uint64_t key = sensor.stream_key(k);
+            for (std::uint64_t j = lo; j < hi; ++j) {
+                const std::uint64_t i = run.first + j;
+                RngStream rng(seed, key, i, 0);
+                RngStream rng_wl(seed, key, i, 1);
+                const PathLight light = spec.light_for(sensor.light_stratum(k, j, run.count), run.count, rng_wl);
+                const PrimarySample ps = sensor.sample(k, j, run.count, rng);
                 SampleTally t(nb, orders);
-                tracer.trace(brf_primary_ray(target, to_sensor, u1, u2), light, rng, t, partial_counts[job]);
-                partial[job].add(t, scale);
+                tracer.trace(ps.ray, light, rng, t, partial_counts[jj]);
+                acc.add(t, scale);
                 if (images) {
-                    cells[jj].push_back(images->cell(v, u1, u2));
+                    cells[jj].push_back(images->cell(k, ps.u1, ps.u2));
                     for (std::size_t b = 0; b < nb; ++b) values[jj].push_back(double(t.total(b)) * scale[b]);
                 }
             }
-            if (progress) progress(double(done.fetch_add(1) + 1) / double(n_jobs));
+            partial_samples[jj] = hi - lo;
+            if (ctl.progress) ctl.progress(double(done.fetch_add(1) + 1) / double(n_chunks));
         });
-        if (images)
-            for (std::size_t jj = 0; jj < w1 - w0; ++jj)
-                for (std::size_t k = 0; k < cells[jj].size(); ++k) images->add(cells[jj][k], &values[jj][k * nb]);
+        // merged in chunk order: bitwise the same for any thread count
+        bool skipped = false;  // a chunk the stop flag kept from starting (every chunk has samples)
+        for (std::uint64_t u = w0; u < w1; ++u) {
+            const std::size_t jj = std::size_t(u - w0);
+            skipped = skipped || partial_samples[jj] == 0;
+            std::size_t k = 0;
+            std::uint64_t c = 0;
+            locate(u, k, c);
+            out[k].merge(partial[jj]);
+            counts.counters += partial_counts[jj];
+            counts.samples += partial_samples[jj];
+            if (images)
+                for (std::size_t q = 0; q < cells[jj].size(); ++q) images->add(cells[jj][q], &values[jj][q * nb]);
+        }
+        if (skipped || (w1 < n_chunks && stopping())) counts.stopped = true;
     }
-    std::vector<TallyStats> out(views.size(), TallyStats(nb, orders));
-    for (std::size_t job = 0; job < n_jobs; ++job) {
-        out[job / chunks_per_view].merge(partial[job]);
-        counts.counters += partial_counts[job];
-    }
-    counts.samples += n_jobs ? views.size() * n_rays : 0;
     return out;
 }
 
-/// Directional-hemispherical reflectance (albedo): exitant directions cosine-distributed over
-/// the hemisphere, stratified in (sin^2 theta, phi) (Lewis & Muller 1992, eq. 13), positions
-/// uniform over the target. The mean of pi L / E_total over such rays is the albedo. The
-/// wavelength strata are paired with the direction strata by a keyed permutation.
-/// Stratification makes the reported standard error conservative.
+/// One reflectance-factor estimate per view (BRF with a sun, HDRF with sun + sky): n_rays
+/// uniform samples over the target, indices [first_sample, first_sample + n_rays) as one run of
+/// n_rays strata.
+template <class G>
+std::vector<TallyStats> render_brf(const PathTracer<G>& tracer, const SpectralSetup& spec,
+                                   const std::vector<ViewDirection>& views, const TargetArea& target,
+                                   std::uint64_t first_sample, std::uint64_t n_rays, std::uint64_t seed, int orders,
+                                   const ParallelFor& pfor, RenderCounts& counts, const Progress& progress = {},
+                                   BrfImages* images = nullptr) {
+    const BrfSensor sensor{views, target};
+    return render_streams(tracer, spec, sensor, std::vector<StreamRun>(views.size(), {first_sample, n_rays}), seed,
+                          orders, RenderControl{pfor, progress, nullptr}, counts, images);
+}
+
+/// Directional-hemispherical reflectance (AlbedoSensor) from n_rays camera paths.
 template <class G>
 TallyStats render_albedo(const PathTracer<G>& tracer, const SpectralSetup& spec, const TargetArea& target,
                          std::uint64_t n_rays, std::uint64_t seed, int orders, const ParallelFor& pfor,
                          RenderCounts& counts, const Progress& progress = {}) {
-    const std::size_t nb = spec.bands->size();
-    const std::vector<double> e = spec.e_total();
-    std::vector<double> scale(nb);
-    for (std::size_t b = 0; b < nb; ++b) scale[b] = e[b] > 0 ? kPi / e[b] : 0.0;
-    const std::uint64_t side = std::max<std::uint64_t>(1, std::uint64_t(std::sqrt(double(n_rays))));
-    const std::uint64_t chunks = (n_rays + kChunk - 1) / kChunk;
-    std::vector<TallyStats> partial(chunks, TallyStats(nb, orders));
-    std::vector<TraceCounters> partial_counts(chunks);
-    std::atomic<std::size_t> done{0};
-    const std::uint64_t wl_key = mix64(seed ^ kAlbedoStream);
-    pfor(chunks, [&](std::size_t c) {
-        const std::uint64_t lo = c * kChunk, hi = std::min(n_rays, lo + kChunk);
-        for (std::uint64_t i = lo; i < hi; ++i) {
-            RngStream rng(seed, kAlbedoStream, i, 0);
-            RngStream rng_wl(seed, kAlbedoStream, i, 1);
-            const PathLight light = spec.light_for(permute_index(i, n_rays, wl_key), n_rays, rng_wl);
-            // stratum (a, b) of a side x side grid over the unit square; leftovers random
-            double s1 = rng.next_double(), s2 = rng.next_double();
-            if (i < side * side) {
-                s1 = (double(i / side) + s1) / double(side);
-                s2 = (double(i % side) + s2) / double(side);
-            }
-            const Vec3d local = sample_cosine_hemisphere<double>(s1, s2);
-            const double u1 = rng.next_double(), u2 = rng.next_double();
-            SampleTally t(nb, orders);
-            tracer.trace(brf_primary_ray(target, local, u1, u2), light, rng, t, partial_counts[c]);
-            partial[c].add(t, scale);
-        }
-        if (progress) progress(double(done.fetch_add(1) + 1) / double(chunks));
-    });
-    TallyStats out(nb, orders);
-    for (std::size_t c = 0; c < chunks; ++c) {
-        out.merge(partial[c]);
-        counts.counters += partial_counts[c];
-    }
-    counts.samples += n_rays;
-    return out;
+    const AlbedoSensor sensor{target, seed};
+    return render_streams(tracer, spec, sensor, {{0, n_rays}}, seed, orders, RenderControl{pfor, progress, nullptr},
+                          counts)
+        .front();
 }
 
-/// Radiance image of a pinhole camera: spp stratified samples per pixel (jittered grid), the
-/// wavelength strata paired with the jitter cells by a keyed permutation per pixel.
-/// Returns per pixel (row-major, top row first) the tally statistics of radiance; the caller
-/// reduces them to images.
+/// Radiance image of a pinhole camera (CameraSensor): spp samples per pixel. Returns per pixel
+/// (row-major, top row first) the tally statistics of radiance.
 template <class G>
 std::vector<TallyStats> render_perspective(const PathTracer<G>& tracer, const SpectralSetup& spec,
                                            const PerspectiveCamera& cam, std::uint64_t spp, std::uint64_t seed,
                                            int orders, const ParallelFor& pfor, RenderCounts& counts,
                                            const Progress& progress = {}) {
-    const std::size_t nb = spec.bands->size();
-    const std::vector<double> scale(nb, 1.0);  // radiance, not reflectance
-    const std::size_t n_pix = std::size_t(cam.width) * std::size_t(cam.height);
-    std::vector<TallyStats> pix(n_pix, TallyStats(nb, orders));
-    std::vector<TraceCounters> row_counts(std::size_t(cam.height));
-    const std::uint64_t side = std::max<std::uint64_t>(1, std::uint64_t(std::sqrt(double(spp))));
-    std::atomic<std::size_t> done{0};
-    pfor(std::size_t(cam.height), [&](std::size_t y) {
-        for (std::size_t x = 0; x < std::size_t(cam.width); ++x) {
-            const std::size_t p = y * std::size_t(cam.width) + x;
-            const std::uint64_t wl_key = mix64(seed ^ (kCameraStream + p));
-            for (std::uint64_t s = 0; s < spp; ++s) {
-                RngStream rng(seed, kCameraStream + p, s, 0);
-                RngStream rng_wl(seed, kCameraStream + p, s, 1);
-                const PathLight light = spec.light_for(permute_index(s, spp, wl_key), spp, rng_wl);
-                double j1 = rng.next_double(), j2 = rng.next_double();
-                if (s < side * side) {
-                    j1 = (double(s % side) + j1) / double(side);
-                    j2 = (double(s / side) + j2) / double(side);
-                }
-                SampleTally t(nb, orders);
-                tracer.trace(cam.ray(double(x) + j1, double(y) + j2), light, rng, t, row_counts[y]);
-                pix[p].add(t, scale);
-            }
-        }
-        if (progress) progress(double(done.fetch_add(1) + 1) / double(cam.height));
-    });
-    for (const auto& c : row_counts) counts.counters += c;
-    counts.samples += n_pix * spp;
-    return pix;
+    const CameraSensor sensor{cam, seed};
+    return render_streams(tracer, spec, sensor, std::vector<StreamRun>(sensor.streams(), {0, spp}), seed, orders,
+                          RenderControl{pfor, progress, nullptr}, counts);
 }
 
 }  // namespace ararat

@@ -49,6 +49,9 @@ struct JobSpec {
         std::string type = "brf";  ///< brf | perspective | albedo
         std::vector<double> view_zenith_deg{0.0};
         std::vector<double> view_azimuth_deg{0.0};
+        /// Explicit (zenith, azimuth) views; when given, they replace the product of the two
+        /// lists above (which must then be left out).
+        std::vector<std::array<double, 2>> views;
         std::optional<std::array<double, 4>> target;  ///< default: the tile / scene xy bounds
         std::optional<double> reference_z;           ///< default: the ground (highest horizontal plane, else the scene's bottom)
         // perspective
@@ -64,8 +67,10 @@ struct JobSpec {
         int max_order = 0;       ///< 0 = unlimited (Russian roulette)
         int branching = 1;
         std::uint64_t seed = 1;
-        double target_rel_error = 0.0;
-        std::int64_t max_rays_per_view = 0;  ///< cap for target_rel_error (0: 64 x rays_per_view)
+        double target_rel_error = 0.0;       ///< adaptive: SE / |value| asked for per view or pixel
+        double target_abs_error = 0.0;       ///< adaptive: SE asked for (values near zero)
+        std::int64_t max_rays_per_view = 0;  ///< adaptive cap per view or pixel (0: 64 x the minimum)
+        std::int64_t pilot_rays = 0;         ///< adaptive pilot per view or pixel (0: the default)
         int orders_tallied = 0;              ///< by-order tallies kept (0: max_order, or 10)
     } sampling;
 

@@ -3,6 +3,7 @@
 /// Results of a run (docs/results.md) in std types, their JSON form, and the entry point that
 /// runs a job. Every estimate carries its standard error.
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -39,6 +40,13 @@ struct RunStats {
     double trace_cpu_seconds = 0;  ///< process CPU time of the render loops (all threads)
     int threads = 1;
     std::uint64_t scene_primitives = 0, stored_primitives = 0, memory_bytes = 0;
+    /// Adaptive sampling (sampling.target_rel_error / target_abs_error): the pilot's camera
+    /// paths (in camera_paths, not in the estimates), the streams (views, pixels) capped at
+    /// max_rays_per_view and those that missed the target by more than 10 %, and the worst
+    /// achieved SE / target.
+    bool adaptive = false;
+    std::uint64_t pilot_paths = 0, adaptive_at_max = 0, adaptive_missed = 0;
+    double adaptive_worst_ratio = 0;
 };
 
 /// Where a result came from: enough to reproduce it.
@@ -87,6 +95,9 @@ struct RunResult {
     std::vector<Image> view_images;
     RunStats stats;
     std::vector<std::string> warnings;
+    /// The render was stopped (RunOptions::stop) and RunOptions::partial asked for what was
+    /// finished: each view holds the samples done (its `rays`), some none.
+    bool partial = false;
 };
 
 struct RunOptions {
@@ -98,6 +109,12 @@ struct RunOptions {
     /// DIR/rays_render_closest.bin and DIR/rays_render_shadow.bin (CBRAYS1, file coordinates)
     /// for `ararat bench --load-rays DIR`; forces one thread.
     std::string dump_rays_dir;
+    /// Set (from a signal handler, another thread) to stop the render: no chunk of samples
+    /// starts after it, the chunks in flight finish (within about a second).
+    const std::atomic<bool>* stop = nullptr;
+    /// When stopped: false (default) throws ararat::Interrupted and writes nothing; true
+    /// returns and writes what was finished, marked partial (RunResult::partial, "partial": true).
+    bool partial = false;
 };
 
 /// A scene read and built for tracing (its acceleration structure, DEM rasters loaded), kept
