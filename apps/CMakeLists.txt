@@ -5,3 +5,6 @@ target_link_libraries(ararat PRIVATE ararat::core ${ARARAT_ADAPTERS} ararat::ben
 target_compile_options(ararat PRIVATE ${ARARAT_WARNINGS})
 target_compile_definitions(ararat PRIVATE ARARAT_HAVE_HEAVY=$<BOOL:${ARARAT_WITH_HEAVY}>)
 set_target_properties(ararat PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+# `ararat convergence --plot` runs scripts/plot_convergence.py of this source tree.
+set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/cmd_convergence.cpp APPEND PROPERTY
+             COMPILE_DEFINITIONS ARARAT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

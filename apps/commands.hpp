@@ -22,6 +22,7 @@ Action add_lai(CLI::App& app, const GlobalOptions& g);  ///< `ararat lai` (apps/
 Action add_preview(CLI::App& app, const GlobalOptions& g);  ///< `ararat preview` (apps/cmd_preview.cpp)
 Action add_render(CLI::App& app, const GlobalOptions& g);  ///< `ararat render` (apps/cmd_render.cpp)
 Action add_dem_check(CLI::App& app, const GlobalOptions& g);  ///< `ararat dem-check` (apps/cmd_dem_check.cpp)
+Action add_convergence(CLI::App& app, const GlobalOptions& g);  ///< `ararat convergence` (apps/cmd_convergence.cpp)
 
 
 /// True when stderr is an interactive terminal (progress bars are drawn only then).
