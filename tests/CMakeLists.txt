@@ -101,6 +101,9 @@ set_tests_properties(unit.cli_help PROPERTIES LABELS unit PASS_REGULAR_EXPRESSIO
 add_test(NAME unit.cli_usage_error
          COMMAND sh -c "\"$0\" --no-such-flag 2>/dev/null; test $? -eq 2" $<TARGET_FILE:ararat>)
 set_tests_properties(unit.cli_usage_error PROPERTIES LABELS unit)
+# `ararat convergence` (tests/unit/test_convergence_cli.cpp runs it on the bundled jobs)
+add_test(NAME unit.cli_convergence_help COMMAND $<TARGET_FILE:ararat> convergence --help)
+set_tests_properties(unit.cli_convergence_help PROPERTIES LABELS unit PASS_REGULAR_EXPRESSION "--reference")
 
 if(ARARAT_WITH_PYTHON AND TARGET _ararat)
   file(GLOB _pytests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py)
