@@ -52,7 +52,6 @@ for ax, key, label in ((axes[0], "rays", "rays per view"), (axes[1], "cpu_second
     ax.set_xlabel(label)
     ax.set_ylabel("RMS error")
     ax.xaxis.set_minor_formatter(NullFormatter())
-    ax.yaxis.set_minor_formatter(NullFormatter())
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
 fig.suptitle(f"{r['job']} against {r['reference']['source']}: "
