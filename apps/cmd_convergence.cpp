@@ -2,6 +2,7 @@
 // [--threads N] [--set k=v]... [-o report.json] [--plot report.png]`: RMS error against a known
 // answer, the reported standard errors and the tracing time at increasing ray counts
 // (docs/tools.md; ararat/tools/convergence.hpp).
+#include <fcntl.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -94,8 +95,8 @@ std::string table(const tools::ConvergenceReport& r) {
 }
 
 /// Runs scripts/plot_convergence.py REPORT PLOT with python3 (the script moves to its
-/// repository's .venv when there is one); its output goes to stderr. Returns "" when the plot
-/// was written, else why not.
+/// repository's .venv when there is one); its messages go to stderr, the file name it prints
+/// nowhere. Returns "" when the plot was written, else why not.
 std::string run_plot_script(const std::string& report, const std::string& plot) {
     const std::string script = std::string(ARARAT_SOURCE_DIR) + "/scripts/plot_convergence.py";
     if (access(script.c_str(), R_OK) != 0) return "the plot script " + script + " is missing";
@@ -105,7 +106,7 @@ std::string run_plot_script(const std::string& report, const std::string& plot) 
     argv.push_back(nullptr);
     posix_spawn_file_actions_t fa;
     posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_adddup2(&fa, STDERR_FILENO, STDOUT_FILENO);
+    posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
     std::fflush(nullptr);
     pid_t pid = 0;
     const int rc = posix_spawnp(&pid, "python3", &fa, nullptr, argv.data(), environ);
