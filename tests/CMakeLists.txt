@@ -22,6 +22,7 @@ set(ARARAT_TEST_DEPS_cgal    ararat::cgal ararat::gdal ararat::hipl)
 set(ARARAT_TEST_DEPS_image   ararat::hipl ararat::image)
 set(ARARAT_TEST_DEPS_accel   ararat::scene_io)
 set(ARARAT_TEST_DEPS_bench   ararat::bench)
+set(ARARAT_TEST_DEPS_hard    ararat::job ararat::scene_io ararat::image)
 set(ARARAT_TEST_DEPS_vtk     ararat::vtk ararat::scene_io ararat::image)
 
 function(ararat_test_folder folder label)
