@@ -60,6 +60,23 @@ ararat_test_folder(unit unit)
 ararat_test_folder(statistical stat)
 ararat_test_folder(regression regression)
 
+# Single and double precision agree where float suffices: the std-only core/ and geometry/
+# headers built with Real = float (as traced) and with Real = double (ARARAT_TRACE_DOUBLE, which
+# the float-only hierarchy in accel/ does not support: docs/build.md) trace the same rays against
+# the same primitives: the constructed hits and misses, and t within float tolerance.
+foreach(_real float double)
+  add_executable(ararat_precision_probe_${_real} ${CMAKE_CURRENT_SOURCE_DIR}/regression/precision_probe.cpp)
+  target_link_libraries(ararat_precision_probe_${_real} PRIVATE ararat::core)
+  target_compile_options(ararat_precision_probe_${_real} PRIVATE ${ARARAT_WARNINGS})
+  set_target_properties(ararat_precision_probe_${_real} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+endforeach()
+target_compile_definitions(ararat_precision_probe_double PRIVATE ARARAT_TRACE_DOUBLE)
+add_test(NAME regression.precision_float_double
+         COMMAND sh -c "\"$0\" write probe_float.txt && \"$1\" compare probe_float.txt"
+                 $<TARGET_FILE:ararat_precision_probe_float> $<TARGET_FILE:ararat_precision_probe_double>
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(regression.precision_float_double PROPERTIES LABELS regression)
+
 # Header self-containment: every public header compiles alone, with only the std library and
 # our own include path (no third-party include directories at all).
 file(GLOB_RECURSE _headers CONFIGURE_DEPENDS RELATIVE ${CMAKE_SOURCE_DIR}/libararat/include
@@ -74,9 +91,6 @@ endforeach()
 add_library(ararat_header_check OBJECT ${_hdr_srcs})
 target_include_directories(ararat_header_check PRIVATE ${CMAKE_SOURCE_DIR}/libararat/include)
 target_compile_options(ararat_header_check PRIVATE ${ARARAT_WARNINGS} -Werror)
-if(ARARAT_TRACE_DOUBLE)
-  target_compile_definitions(ararat_header_check PRIVATE ARARAT_TRACE_DOUBLE)
-endif()
 # ctest re-checks it so that a header broken after the last build still fails the suite.
 add_test(NAME unit.headers_self_contained
          COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target ararat_header_check)

@@ -11,6 +11,9 @@ namespace ararat {
 
 /// Precision used by ray tracing (primitives, hierarchy, rays). Scene placement and transforms
 /// are always double; geometry is converted (after re-centring) when the scene is built.
+/// ARARAT_TRACE_DOUBLE (Real = double) is not a build option: the hierarchy (accel/) is float
+/// by design (docs/build.md). Only the core/ and geometry/ headers compile with it, which the
+/// test regression.precision_float_double uses to compare float and double primitive tests.
 #ifdef ARARAT_TRACE_DOUBLE
 using Real = double;
 #else
