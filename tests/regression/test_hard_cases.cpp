@@ -155,11 +155,11 @@ struct Discs {
     }
 };
 
-/// A ground plane of `material` at height z (file coordinates).
-std::string plane_at(double z, const std::string& material = "soil") {
+/// A ground plane of `material` at height z through (x, y) (file coordinates).
+std::string plane_at(double z, const std::string& material = "soil", double x = 0, double y = 0) {
     std::ostringstream o;
     o.precision(17);
-    o << "v 0 0 1\nv 0 0 " << z << "\nusemtl " << material << "\nplane -2 -1\n";
+    o << "v 0 0 1\nv " << x << ' ' << y << ' ' << z << "\nusemtl " << material << "\nplane -2 -1\n";
     return o.str();
 }
 
@@ -186,7 +186,7 @@ TEST_CASE("hard: a canopy at UTM coordinates renders bit for bit as at the origi
     }
     const Vec3d far{500000.0, 4600000.0, 0.0};
     s.write("scene.obj", plane_at(0) + c.obj());
-    s.write("far.obj", plane_at(0) + c.obj(far));
+    s.write("far.obj", plane_at(0, "soil", far.x, far.y) + c.obj(far));
     const std::vector<std::string> views{"sensor.view_zenith_deg=[0, 50, 80]", "sensor.view_azimuth_deg=[120]",
                                          "sky.radiance=0.2"};
     const auto a = s.run(kJob, periodic(0, 0, w) + views);
