@@ -228,7 +228,8 @@ ConvergenceReport run_convergence(const io::JobSpec& job, const io::PreparedScen
             io::JobSpec j = job;
             j.sampling.rays_per_view = n;
             j.sampling.seed = job.sampling.seed + run_index;
-            j.sampling.target_rel_error = 0.0;
+            j.sampling.target_rel_error = 0.0;  // a fixed count per level: no adaptive sampling
+            j.sampling.target_abs_error = 0.0;
             j.output.json.clear();
             j.output.image.clear();
             const io::RunResult r = io::run_job(j, scene, ro);

@@ -103,6 +103,7 @@ std::string results_to_json(const RunResult& r) {
                                   {"capped", r.stats.adaptive_at_max},
                                   {"missed", r.stats.adaptive_missed},
                                   {"worst_error_ratio", r.stats.adaptive_worst_ratio}};
+    o["stats"]["skipped"] = r.stats.skipped;
     if (r.partial) o["partial"] = true;
     o["warnings"] = r.warnings;
     return o.dump(2) + "\n";

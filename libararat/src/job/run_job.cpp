@@ -525,6 +525,27 @@ RunResult render_job(const JobSpec& job, const PreparedScene& scene, Lighting L,
     mopt.load_dn_image = load_dn_image;
     mopt.load_image = load_float_image;
     const MaterialTable mats = build_materials(d, used, bands, mopt, res.warnings);
+    // What the run leaves out because the scene and job do not need it (stats.skipped).
+    if (!sky_on) res.stats.skipped.push_back("sky: black (sky.radiance = 0): no sky sampling");
+    if (!sun.enabled()) res.stats.skipped.push_back("sun: off (sun.irradiance = 0): no shadow rays to the sun");
+    {
+        const std::vector<char> reached = reachable_materials(d, used);
+        std::string names;
+        std::size_t n = 0;
+        for (std::size_t k = 2; k < d.materials.size(); ++k)  // after the built-ins WHITE, TRANSPARENT
+            if (d.materials[k].defined && !reached[k]) names += (n++ ? ", " : "") + d.materials[k].name;
+        if (n)
+            res.stats.skipped.push_back(std::to_string(n) + " material(s) that no rendered surface uses, not built: " +
+                                        (names.size() > 200 ? names.substr(0, 200) + "..." : names));
+        std::vector<char> cloned(d.groups.size(), 0);
+        for (const auto& c : d.clones)
+            if (c.target < cloned.size()) cloned[c.target] = 1;
+        std::size_t unused_defs = 0;
+        for (std::size_t g = 0; g < d.groups.size(); ++g) unused_defs += d.groups[g].is_definition && !cloned[g];
+        if (unused_defs)
+            res.stats.skipped.push_back(std::to_string(unused_defs) +
+                                        " #define box(es) that nothing clones: not rendered");
+    }
     // a class raster (a material map on the DEM) must be on the DEM's grid, texel per sample
     // (and so must a reflectance raster)
     for (const auto& g : ps.dem_grids)

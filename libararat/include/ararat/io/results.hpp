@@ -47,6 +47,8 @@ struct RunStats {
     bool adaptive = false;
     std::uint64_t pilot_paths = 0, adaptive_at_max = 0, adaptive_missed = 0;
     double adaptive_worst_ratio = 0;
+    /// What the run left out because the job and scene do not need it ("sky: black ...").
+    std::vector<std::string> skipped;
 };
 
 /// Where a result came from: enough to reproduce it.
