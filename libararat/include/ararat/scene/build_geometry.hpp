@@ -10,10 +10,14 @@
 ///   non-`#define` descendants, flattened with their relative transforms (the user's boxes are
 ///   not trusted as a hierarchy: a flat file of a million leaves and a well-grouped one give
 ///   the same tree), plus instances for clones found there. Only groups reached from the root
-///   through clones become prototypes: a `#define` group nobody clones is never built.
-/// - A non-`#define` group that is also cloned is rendered in place as an instance of its own
-///   prototype, so it is stored once. A group whose relative transform the primitives cannot
-///   absorb (a non-similarity for discs, spheres, cylinders, spheroids; anything but an
+///   through clones become prototypes: a `#define` group nobody clones is never built, its
+///   primitives are not indexed and its DEMs' rasters are not read (rendered_groups).
+/// - User boxes cost about nothing: a flattened group is one Member (its transform to the
+///   prototype) and a range of the planner's per-type index lists, which are filled for all
+///   groups at once (no allocation per group); boxed and flat leaves give the same prototype.
+/// - A non-`#define` group that is also cloned (by a clone in a rendered group) is rendered in
+///   place as an instance of its own prototype, so it is stored once. A group whose relative
+///   transform the primitives cannot absorb (a non-similarity for discs, spheres, cylinders, spheroids; anything but an
 ///   axis-aligned scale for ellipsoids) is also kept as an instance: instances take any
 ///   invertible affine map.
 /// - Every prototype is re-centred: its primitives are stored relative to the centre of its
@@ -40,6 +44,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <tuple>
 #include <utility>
@@ -76,26 +81,27 @@ namespace detail {
 class GeometryPlanner {
 public:
     /// data: the primitives' prepared data (a DEM's box in its group's frame); empty lists if
-    /// none was prepared.
-    explicit GeometryPlanner(const SceneDescription& d, const PrimitiveData& data = no_data()) : d_(d), data_(data) {
+    /// none was prepared. Only rendered groups (rendered_groups) are indexed and boxed: what
+    /// `#define` groups nobody clones hold costs one pass over the primitive lists.
+    explicit GeometryPlanner(const SceneDescription& d, const PrimitiveData& data = no_data())
+        : d_(d), data_(data), rendered_(rendered_groups(d)) {
         const std::size_t ng = d.groups.size();
-        groups_.resize(ng);
         for_each_type<PrimitiveDescs>([&]<class P>() {
-            const auto& v = primitives_of<P>(d);
-            for (std::uint32_t i = 0; i < v.size(); ++i) {
-                const std::uint32_t g = v[i].tag.group;
+            prims_[type_index_v<P, PrimitiveDescs>] = GroupIndex(ng, primitives_of<P>(d), [&](const P& x) {
+                const std::uint32_t g = x.tag.group;
                 if (g >= ng) throw GeometryError(file0(), 0, "primitive in a group that does not exist");
-                groups_[g].prims[type_index_v<P, PrimitiveDescs>].push_back(i);
-            }
+                return rendered_[g] ? g : kNone;
+            });
         });
-        for (std::uint32_t i = 0; i < d.clones.size(); ++i) {
-            const auto& c = d.clones[i];
+        for (const auto& c : d.clones)
             if (c.group >= ng || c.target >= ng) throw GeometryError(where(c.loc), 0, "clone of an unknown group");
-            groups_[c.group].clones.push_back(i);
-            groups_[c.target].cloned = true;
-        }
-        for (auto& g : groups_) g.local_box = Bbox3<double>{};
-        for (std::uint32_t g = 0; g < ng; ++g) groups_[g].local_box = point_box(g);
+        cloned_.assign(ng, 0);
+        for (const auto& c : d.clones)
+            if (rendered_[c.group]) cloned_[c.target] = 1;
+        clones_ = GroupIndex(ng, d.clones, [&](const CloneDesc& c) { return rendered_[c.group] ? c.group : kNone; });
+        local_box_.resize(ng);
+        for (std::uint32_t g = 0; g < ng; ++g)
+            if (rendered_[g]) local_box_[g] = point_box(g);
     }
 
     static const PrimitiveData& no_data() {
@@ -135,23 +141,45 @@ public:
 
     const SceneDescription& d_;
     const PrimitiveData& data_;
-    struct GroupPrims {
-        /// The group's own primitives: indices into each list of PrimitiveDescs, in its order.
-        std::array<std::vector<std::uint32_t>, PrimitiveDescs::size> prims;
-        std::vector<std::uint32_t> clones;
-        bool cloned = false;
-        Bbox3<double> local_box;
-        template <class P>
-        const std::vector<std::uint32_t>& of() const { return prims[type_index_v<P, PrimitiveDescs>]; }
-        bool has_infinite() const {
-            bool any = false;
-            for_each_type<PrimitiveDescs>([&]<class P>() {
-                if constexpr (PrimitiveTraits<P>::infinite) any = any || !of<P>().empty();
-            });
-            return any;
+    /// Items of one list (primitives of one type, or clones) by group, in list order: the
+    /// items of group g are at(g); items whose group() is kNone are left out. One allocation
+    /// for all groups.
+    struct GroupIndex {
+        std::vector<std::uint32_t> start;  // per group, and one past the last
+        std::vector<std::uint32_t> items;
+        GroupIndex() = default;
+        template <class T, class F>
+        GroupIndex(std::size_t ng, const std::vector<T>& list, F&& group) : start(ng + 1, 0) {
+            std::vector<std::uint32_t> of(list.size());
+            for (std::size_t i = 0; i < list.size(); ++i)
+                if ((of[i] = group(list[i])) != kNone) ++start[of[i] + 1];
+            for (std::size_t g = 0; g < ng; ++g) start[g + 1] += start[g];
+            items.resize(start[ng]);
+            std::vector<std::uint32_t> next(start.begin(), start.end() - 1);
+            for (std::uint32_t i = 0; i < list.size(); ++i)
+                if (of[i] != kNone) items[next[of[i]]++] = i;
+        }
+        std::span<const std::uint32_t> at(std::uint32_t g) const {
+            return start.empty() ? std::span<const std::uint32_t>{}
+                                 : std::span<const std::uint32_t>(items.data() + start[g], start[g + 1] - start[g]);
         }
     };
-    std::vector<GroupPrims> groups_;
+    std::vector<char> rendered_;  // per group (rendered_groups)
+    std::vector<char> cloned_;    // per group: a clone in a rendered group names it
+    GroupIndex clones_;
+    std::array<GroupIndex, PrimitiveDescs::size> prims_;
+    std::vector<Bbox3<double>> local_box_;  // per rendered group: point_box
+
+    /// Group g's own primitives of type P: indices into primitives_of<P>, in its order.
+    template <class P>
+    std::span<const std::uint32_t> of(std::uint32_t g) const { return prims_[type_index_v<P, PrimitiveDescs>].at(g); }
+    bool has_infinite(std::uint32_t g) const {
+        bool any = false;
+        for_each_type<PrimitiveDescs>([&]<class P>() {
+            if constexpr (PrimitiveTraits<P>::infinite) any = any || !of<P>(g).empty();
+        });
+        return any;
+    }
     std::vector<Plan> plans_;
     std::vector<std::uint32_t> plan_of_group_;
     std::vector<std::uint32_t> order_;  // plan indices, children first, world last
@@ -169,7 +197,7 @@ private:
     Bbox3<double> point_box(std::uint32_t g) const {
         Bbox3<double> b;
         for_each_type<PrimitiveDescs>([&]<class P>() {
-            for (auto i : groups_[g].of<P>())
+            for (auto i : of<P>(g))
                 PrimitiveTraits<P>::content_box(b, primitives_of<P>(d_)[i], d_, data_.of<P>(i));
         });
         return b;
@@ -179,7 +207,7 @@ private:
     bool representable(std::uint32_t g, const Transform& t) const {
         bool ok = true;
         for_each_type<PrimitiveDescs>([&]<class P>() {
-            if (ok && !groups_[g].of<P>().empty()) ok = PrimitiveTraits<P>::absorbs(t);
+            if (ok && !of<P>(g).empty()) ok = PrimitiveTraits<P>::absorbs(t);
         });
         return ok;
     }
@@ -188,7 +216,7 @@ private:
     /// or as an instance of c's own prototype when c is cloned elsewhere or t cannot be
     /// absorbed by c's primitives.
     void place(std::uint32_t p, std::uint32_t c, const Transform& t, const SourceLoc& loc) {
-        if (groups_[c].cloned || !representable(c, t)) {
+        if (cloned_[c] || !representable(c, t)) {
             const std::uint32_t child = prototype_of(c, loc);
             plans_[p].instances.push_back({child, t, loc});
         } else {
@@ -203,7 +231,7 @@ private:
             if (d_.groups[c].is_definition) continue;  // rendered only through clones
             place(p, c, t * d_.groups[c].transform, d_.groups[c].loc);
         }
-        for (std::uint32_t k : groups_[h].clones) {
+        for (std::uint32_t k : clones_.at(h)) {
             const CloneDesc& cl = d_.clones[k];
             const std::uint32_t child = prototype_of(cl.target, cl.loc);
             plans_[p].instances.push_back({child, t * cl.transform * d_.groups[cl.target].transform, cl.loc});
@@ -230,8 +258,8 @@ private:
     void finish(std::uint32_t p) {
         Plan& pl = plans_[p];
         for (const Member& m : pl.members) {
-            pl.box.extend(m.to_plan.apply_box(groups_[m.group].local_box));
-            if (groups_[m.group].has_infinite()) pl.has_planes = true;
+            pl.box.extend(m.to_plan.apply_box(local_box_[m.group]));
+            if (has_infinite(m.group)) pl.has_planes = true;
         }
         for (const PlacedInstance& in : pl.instances) {
             const Plan& c = plans_[in.plan];
@@ -275,7 +303,8 @@ SceneGeometry build_scene_geometry(const SceneDescription& d, const BuildSceneOp
         }
     };
     PrimitiveData data;
-    data.prepare(d, src);
+    const std::vector<char> rendered = rendered_groups(d);
+    data.prepare(d, src, &rendered);
     // Step 1: plan prototypes (which groups, flattened or instanced, with what transforms).
     detail::GeometryPlanner pl(d, data);
     pl.plan();
@@ -300,12 +329,11 @@ SceneGeometry build_scene_geometry(const SceneDescription& d, const BuildSceneOp
         for_each_type<PrimitiveDescs>([&]<class P>() {
             if constexpr (!PrimitiveTraits<P>::infinite) {
                 std::size_t n = 0;
-                for (const auto& m : plan.members) n += pl.groups_[m.group].template of<P>().size();
+                for (const auto& m : plan.members) n += pl.template of<P>(m.group).size();
                 if (n) ps.reserve(PrimitiveTraits<P>::traced, ps.count(PrimitiveTraits<P>::traced) + n);
             }
         });
         for (const auto& m : plan.members) {
-            const auto& gp = pl.groups_[m.group];
             const ConvertFrame f(d, d.groups[m.group], to_centre * m.to_plan);
             // bump maps need the surface derivatives, which facets, discs and planes provide; a
             // group's refusals are checked before its first primitive that refuses them is
@@ -314,7 +342,7 @@ SceneGeometry build_scene_geometry(const SceneDescription& d, const BuildSceneOp
             auto refuse_bump_maps = [&] {
                 for_each_type<PrimitiveDescs>([&]<class Q>() {
                     if constexpr (!PrimitiveTraits<Q>::bump_maps)
-                        for (auto i : gp.template of<Q>())
+                        for (auto i : pl.template of<Q>(m.group))
                             if (f.bump_mapped(primitives_of<Q>(d)[i].tag))
                                 f.check(PrimitiveTraits<Q>::name, i,
                                         "has a bump-mapped material: bump maps apply to facets, discs and planes only");
@@ -325,7 +353,7 @@ SceneGeometry build_scene_geometry(const SceneDescription& d, const BuildSceneOp
                 if constexpr (!Traits::infinite) {
                     if constexpr (!Traits::bump_maps)
                         if (!std::exchange(refused, true)) refuse_bump_maps();
-                    for (auto i : gp.template of<P>()) Traits::convert(primitives_of<P>(d)[i], i, f, data.of<P>(i), ps);
+                    for (auto i : pl.template of<P>(m.group)) Traits::convert(primitives_of<P>(d)[i], i, f, data.of<P>(i), ps);
                 }
             });
         }
@@ -355,7 +383,7 @@ SceneGeometry build_scene_geometry(const SceneDescription& d, const BuildSceneOp
             const ConvertFrame f(d, d.groups[m.group], fr.to_world * to_centre * m.to_plan);
             for_each_type<PrimitiveDescs>([&]<class P>() {
                 if constexpr (PrimitiveTraits<P>::infinite)
-                    for (auto i : pl.groups_[m.group].template of<P>())
+                    for (auto i : pl.template of<P>(m.group))
                         PrimitiveTraits<P>::convert(primitives_of<P>(d)[i], i, f, data.of<P>(i), planes);
             });
         }

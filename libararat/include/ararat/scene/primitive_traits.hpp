@@ -607,12 +607,17 @@ template <class... D>
 struct PrimitiveDataLists<TypeList<D...>> {
     std::tuple<std::vector<typename PrimitiveTraits<D>::Data>...> lists;
 
-    /// Runs every type's prepare over its list, in the order of PrimitiveDescs.
-    void prepare(const SceneDescription& d, const PrimitiveSources& src) {
+    /// Runs every type's prepare over its list, in the order of PrimitiveDescs. With `groups`
+    /// (one flag per group, e.g. rendered_groups), only over the items of flagged groups: the
+    /// others keep empty data (a DEM that is never rendered is never read).
+    void prepare(const SceneDescription& d, const PrimitiveSources& src, const std::vector<char>* groups = nullptr) {
         for_each_type<TypeList<D...>>([&]<class P>() {
             if constexpr (requires { PrimitiveTraits<P>::prepare(std::declval<const P&>(), d, src); }) {
                 auto& out = std::get<type_index_v<P, TypeList<D...>>>(lists);
-                for (const P& x : primitives_of<P>(d)) out.push_back(PrimitiveTraits<P>::prepare(x, d, src));
+                for (const P& x : primitives_of<P>(d)) {
+                    const bool wanted = !groups || (x.tag.group < groups->size() && (*groups)[x.tag.group]);
+                    out.push_back(wanted ? PrimitiveTraits<P>::prepare(x, d, src) : typename PrimitiveTraits<P>::Data{});
+                }
             }
         });
     }

@@ -219,6 +219,37 @@ void for_each_primitive_list(S& d, F&& f) {
     std::apply([&](auto... list) { (f(d.*list), ...); }, kPrimitiveLists);
 }
 
+/// One flag per group: 1 if the group is rendered, i.e. reached from the root through sub-groups
+/// that are not `#define` groups and through clones (a `#define` group is reached only through
+/// a clone in a rendered group). Indices out of range are skipped (the builder reports them).
+inline std::vector<char> rendered_groups(const SceneDescription& d) {
+    const std::size_t ng = d.groups.size();
+    std::vector<char> rendered(ng, 0);
+    if (ng == 0) return rendered;
+    std::vector<std::uint32_t> first(ng, kNone), next(d.clones.size(), kNone);  // clones by group
+    for (std::uint32_t k = std::uint32_t(d.clones.size()); k-- > 0;)
+        if (d.clones[k].group < ng) {
+            next[k] = first[d.clones[k].group];
+            first[d.clones[k].group] = k;
+        }
+    std::vector<std::uint32_t> work{0};
+    rendered[0] = 1;
+    auto reach = [&](std::uint32_t g) {
+        if (g < ng && !rendered[g]) {
+            rendered[g] = 1;
+            work.push_back(g);
+        }
+    };
+    while (!work.empty()) {
+        const std::uint32_t g = work.back();
+        work.pop_back();
+        for (std::uint32_t c : d.groups[g].children)
+            if (c < ng && !d.groups[c].is_definition) reach(c);
+        for (std::uint32_t k = first[g]; k != kNone; k = next[k]) reach(d.clones[k].target);
+    }
+    return rendered;
+}
+
 /// `used` (one flag per material, e.g. the materials primitives name) closed over what a used
 /// material stands for: mix components, a bump map's material, material-map entries (by name;
 /// names no material has are left to the caller to report).
