@@ -4,7 +4,8 @@
 //   that every transform is exact) give the same geometry bit for bit: stored primitives, memory,
 //   and the closest hit (t, primitive, prototype) and any-hit of every ray;
 // - a `#define` group that nothing clones adds no stored primitive, instance, prototype or
-//   memory; its DEM's raster is never read;
+//   memory; its DEM's raster is never read, and its materials are not used
+//   (materials_used_by_primitives): a material map that only it names is never loaded;
 // - rendered_groups: what sub-groups and clones reach from the root.
 #include <cstdint>
 #include <cstring>
@@ -14,6 +15,7 @@
 
 #include "ararat/io/scene_reader.hpp"
 #include "ararat/scene/build_geometry.hpp"
+#include "ararat/scene/build_materials.hpp"
 #include "ararat/scene/synthetic.hpp"
 #include "catch.hpp"
 #include "test_accel_util.hpp"
@@ -159,6 +161,37 @@ TEST_CASE("boxes: an unused prototype's DEM is never read, a cloned one's is", "
         const SceneGeometry g = build_scene_geometry(d, o);
         CHECK(reads == (clone ? 1 : 0));
         CHECK(g.has_height_fields() == clone);
+    }
+}
+
+TEST_CASE("boxes: materials only an unused prototype uses are not used, their maps not read", "[accel]") {
+    for (const bool clone : {false, true}) {
+        SceneDescription d =
+            parse(leaves_text(50, true, Layout::flat,
+                              "!{\n#define\ng mapped\nusemtl leafmap\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n!}\n" +
+                                  std::string(clone ? "clone 0 0 5 mapped\n" : "")));
+        const std::uint32_t leaf = io::find_material(d, "leaf"), map = io::find_material(d, "leafmap");
+        REQUIRE((leaf != kNone && map != kNone));
+        d.materials[leaf].defined = true;
+        d.materials[leaf].reflectance = {{550}, {0.5}};
+        MaterialDesc& m = d.materials[map];
+        m.defined = true;
+        m.kind = MaterialDesc::Kind::matmap;
+        m.image = "never-read.pgm";
+        m.dn_materials = {{0, "leaf"}};
+        const std::vector<char> used = io::materials_used_by_primitives(d);
+        CHECK(used[leaf] == 1);
+        CHECK(used[map] == (clone ? 1 : 0));
+        int reads = 0;
+        MaterialBuildOptions opt;
+        opt.load_dn_image = [&](const std::string& path) {
+            CHECK(path == "never-read.pgm");
+            ++reads;
+            return DnImage{1, 1, {0}};
+        };
+        std::vector<std::string> warnings;
+        build_materials(d, used, WavebandSet::impulses({650}), opt, warnings);
+        CHECK(reads == (clone ? 1 : 0));
     }
 }
 

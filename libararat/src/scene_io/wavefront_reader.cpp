@@ -774,8 +774,9 @@ SceneDescription parse_scene_text(std::string_view text, const std::string& disp
 std::vector<char> materials_used_by_primitives(const SceneDescription& d) {
     const std::size_t nm = d.materials.size();
     std::vector<char> used(nm, 0);
+    const std::vector<char> rendered = rendered_groups(d);
     auto mark = [&](const PrimTag& t) {
-        if (t.material < nm) used[t.material] = 1;
+        if (t.material < nm && t.group < rendered.size() && rendered[t.group]) used[t.material] = 1;
     };
     for_each_primitive_list(d, [&](const auto& list) {
         for (const auto& p : list) mark(p.tag);

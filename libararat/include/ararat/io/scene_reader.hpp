@@ -92,14 +92,15 @@ void read_material_library(const std::string& path, SceneDescription& into,
 void parse_material_library_text(std::string_view text, const std::string& display_name,
                                  SceneDescription& into, const std::string& matlib_env = "");
 
-/// Range check of the materials that primitives use (directly, through `mix` components and
+/// Range check of the materials that rendered primitives use (directly, through `mix` components and
 /// `matmap` entries; not RPV parameter carriers): srm reflectance and transmittance in [0, 1]
 /// and rho + tau <= 1 at every tabulated wavelength, matmap names defined. Throws ParseError at
 /// the material's definition line. Called by read_scene when require_materials is set.
 void check_surface_materials(const SceneDescription& scene);
 
-/// One flag per entry of scene.materials: 1 if some primitive (or DEM) uses it directly
-/// (not through mix components or matmap entries).
+/// One flag per entry of scene.materials: 1 if some rendered primitive (or DEM) uses it
+/// directly (not through mix components or matmap entries). Primitives of `#define` groups
+/// that nothing clones are not rendered (rendered_groups), so their materials are not used.
 std::vector<char> materials_used_by_primitives(const SceneDescription& scene);
 
 /// Index of the material called `name`, or kNone.
