@@ -80,11 +80,11 @@ namespace detail {
 
 class GeometryPlanner {
 public:
-    /// data: the primitives' prepared data (a DEM's box in its group's frame); empty lists if
-    /// none was prepared. Only rendered groups (rendered_groups) are indexed and boxed: what
+    /// data: the primitives' prepared data (a DEM's box in its group's frame); rendered: one
+    /// flag per group (rendered_groups). Only rendered groups are indexed and boxed: what
     /// `#define` groups nobody clones hold costs one pass over the primitive lists.
-    explicit GeometryPlanner(const SceneDescription& d, const PrimitiveData& data = no_data())
-        : d_(d), data_(data), rendered_(rendered_groups(d)) {
+    GeometryPlanner(const SceneDescription& d, const PrimitiveData& data, std::vector<char> rendered)
+        : d_(d), data_(data), rendered_(std::move(rendered)) {
         const std::size_t ng = d.groups.size();
         for_each_type<PrimitiveDescs>([&]<class P>() {
             prims_[type_index_v<P, PrimitiveDescs>] = GroupIndex(ng, primitives_of<P>(d), [&](const P& x) {
@@ -102,11 +102,6 @@ public:
         local_box_.resize(ng);
         for (std::uint32_t g = 0; g < ng; ++g)
             if (rendered_[g]) local_box_[g] = point_box(g);
-    }
-
-    static const PrimitiveData& no_data() {
-        static const PrimitiveData none;
-        return none;
     }
 
     struct PlacedInstance {
@@ -143,13 +138,15 @@ public:
     const PrimitiveData& data_;
     /// Items of one list (primitives of one type, or clones) by group, in list order: the
     /// items of group g are at(g); items whose group() is kNone are left out. One allocation
-    /// for all groups.
+    /// for all groups, none for an empty list.
     struct GroupIndex {
-        std::vector<std::uint32_t> start;  // per group, and one past the last
+        std::vector<std::uint32_t> start;  // per group, and one past the last (empty: no items)
         std::vector<std::uint32_t> items;
         GroupIndex() = default;
         template <class T, class F>
-        GroupIndex(std::size_t ng, const std::vector<T>& list, F&& group) : start(ng + 1, 0) {
+        GroupIndex(std::size_t ng, const std::vector<T>& list, F&& group) {
+            if (list.empty()) return;
+            start.assign(ng + 1, 0);
             std::vector<std::uint32_t> of(list.size());
             for (std::size_t i = 0; i < list.size(); ++i)
                 if ((of[i] = group(list[i])) != kNone) ++start[of[i] + 1];
@@ -303,10 +300,10 @@ SceneGeometry build_scene_geometry(const SceneDescription& d, const BuildSceneOp
         }
     };
     PrimitiveData data;
-    const std::vector<char> rendered = rendered_groups(d);
+    std::vector<char> rendered = rendered_groups(d);
     data.prepare(d, src, &rendered);
     // Step 1: plan prototypes (which groups, flattened or instanced, with what transforms).
-    detail::GeometryPlanner pl(d, data);
+    detail::GeometryPlanner pl(d, data, std::move(rendered));
     pl.plan();
     auto& plans = pl.plans_;
     // Step 2: centres (children first; the world's centre is the scene offset).

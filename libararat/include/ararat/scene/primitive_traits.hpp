@@ -63,6 +63,10 @@ namespace detail {
 /// uniform scale s, which maps a disc, sphere, cylinder or spheroid to one of the same kind.
 inline bool is_similarity(const Transform& t, double& s) {
     const auto& m = t.m;
+    if (m == Transform::identity().m) {  // the usual box: no linear part
+        s = 1;
+        return true;
+    }
     double g[9];
     for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 3; ++j) g[3 * i + j] = m[i] * m[j] + m[3 + i] * m[3 + j] + m[6 + i] * m[6 + j];
