@@ -143,12 +143,9 @@ public:
         if (!d_.vertex_uv.empty()) d_.vertex_uv.resize(d_.vertices.size(), nan2());
         if (opt_.require_materials) check_surface_materials(d_);
         d_.vertices.shrink_to_fit();
-        d_.triangles.shrink_to_fit();
-        d_.discs.shrink_to_fit();
-        d_.spheres.shrink_to_fit();
-        d_.cylinders.shrink_to_fit();
-        d_.ellipsoids.shrink_to_fit();
-        d_.spheroids.shrink_to_fit();
+        for_each_primitive_list(d_, [](auto& list) { list.shrink_to_fit(); });
+        d_.groups.shrink_to_fit();  // a box per leaf: as many groups as leaves
+        for (auto& g : d_.groups) g.children.shrink_to_fit();
         d_.clones.shrink_to_fit();
         d_.vertex_normals.shrink_to_fit();
         d_.vertex_uv.shrink_to_fit();
