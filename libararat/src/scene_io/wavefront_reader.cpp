@@ -143,12 +143,9 @@ public:
         if (!d_.vertex_uv.empty()) d_.vertex_uv.resize(d_.vertices.size(), nan2());
         if (opt_.require_materials) check_surface_materials(d_);
         d_.vertices.shrink_to_fit();
-        d_.triangles.shrink_to_fit();
-        d_.discs.shrink_to_fit();
-        d_.spheres.shrink_to_fit();
-        d_.cylinders.shrink_to_fit();
-        d_.ellipsoids.shrink_to_fit();
-        d_.spheroids.shrink_to_fit();
+        for_each_primitive_list(d_, [](auto& list) { list.shrink_to_fit(); });
+        d_.groups.shrink_to_fit();  // a box per leaf: as many groups as leaves
+        for (auto& g : d_.groups) g.children.shrink_to_fit();
         d_.clones.shrink_to_fit();
         d_.vertex_normals.shrink_to_fit();
         d_.vertex_uv.shrink_to_fit();
@@ -774,8 +771,9 @@ SceneDescription parse_scene_text(std::string_view text, const std::string& disp
 std::vector<char> materials_used_by_primitives(const SceneDescription& d) {
     const std::size_t nm = d.materials.size();
     std::vector<char> used(nm, 0);
+    const std::vector<char> rendered = rendered_groups(d);
     auto mark = [&](const PrimTag& t) {
-        if (t.material < nm) used[t.material] = 1;
+        if (t.material < nm && t.group < rendered.size() && rendered[t.group]) used[t.material] = 1;
     };
     for_each_primitive_list(d, [&](const auto& list) {
         for (const auto& p : list) mark(p.tag);
