@@ -191,6 +191,8 @@ check "scripts/demo exits 0" is "$RC" 0
 check "demo ran the built ararat" has_line "$OUT" '^ararat 0\.1\.0 \(fake\)$'
 check "demo's stdout has no set-up or package-manager text" lacks "$OUT" "$NOISE|^\[setup\]"
 check "demo wrote its results" file_is "$R/out/demo/plane.json" "{}"
+check "demo ran the maize flagship with the venv's python" has_line "$ST/calls" \
+  "^python $R/data/examples/maize/maize_field.py --out $R/out/demo/maize "
 check "progress lines on stderr" progress_ok "$ERR" 'apt-get install \([0-9]+ packages\)'
 
 # --- 5. --sanitize: build-asan/ ---------------------------------------------------------------
