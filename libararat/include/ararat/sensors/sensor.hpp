@@ -16,6 +16,7 @@
 #include <cmath>
 #include <concepts>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "ararat/core/rng.hpp"
@@ -54,13 +55,17 @@ concept Sensor = requires(const S& s, std::size_t k, std::uint64_t j, std::uint6
 struct BrfSensor {
     std::vector<ViewDirection> views;
     TargetArea target;
+    std::vector<Vec3d> to_sensor;  ///< per view, once (not per sample)
 
+    BrfSensor(std::vector<ViewDirection> v, const TargetArea& t) : views(std::move(v)), target(t) {
+        for (const auto& w : views) to_sensor.push_back(w.towards_sensor());
+    }
     std::size_t streams() const { return views.size(); }
     std::uint64_t stream_key(std::size_t k) const { return std::uint64_t(k); }
     std::uint64_t light_stratum(std::size_t, std::uint64_t j, std::uint64_t) const { return j; }
     PrimarySample sample(std::size_t k, std::uint64_t, std::uint64_t, RngStream& rng) const {
         const double u1 = rng.next_double(), u2 = rng.next_double();
-        return {brf_primary_ray(target, views[k].towards_sensor(), u1, u2), u1, u2};
+        return {brf_primary_ray(target, to_sensor[k], u1, u2), u1, u2};
     }
     bool radiance() const { return false; }
 };
@@ -73,12 +78,13 @@ struct BrfSensor {
 /// conservative.
 struct AlbedoSensor {
     TargetArea target;
-    std::uint64_t seed = 0;
+    std::uint64_t wl_key;  ///< the permutation key of the wavelength strata, once
 
+    AlbedoSensor(const TargetArea& t, std::uint64_t seed) : target(t), wl_key(mix64(seed ^ kAlbedoStream)) {}
     std::size_t streams() const { return 1; }
     std::uint64_t stream_key(std::size_t) const { return kAlbedoStream; }
     std::uint64_t light_stratum(std::size_t, std::uint64_t j, std::uint64_t n) const {
-        return permute_index(j, n, mix64(seed ^ kAlbedoStream));
+        return permute_index(j, n, wl_key);
     }
     PrimarySample sample(std::size_t, std::uint64_t j, std::uint64_t n, RngStream& rng) const {
         const std::uint64_t side = std::max<std::uint64_t>(1, std::uint64_t(std::sqrt(double(n))));
