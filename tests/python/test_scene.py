@@ -80,8 +80,9 @@ def test_the_build_is_kept_across_renders_and_dropped_on_change():
 
 
 def test_every_primitive_type_from_arrays_renders_its_exact_answer():
-    """A black plane under one horizontal opaque white shape of known area, seen at nadir under a
-    nadir sun... is the area fraction; use a white ground and a black shape: BRF = 1 - f."""
+    """A black shape of known horizontal projected area a over a white ground (reflectance 1,
+    marked ground), sun and view at nadir: the shape hides its own shadow, so BRF = 1 - a / A
+    (A = 4 m^2, the target), within 4 binomial standard errors."""
     job = small_job(**{"sampling.rays_per_view": 20000, "sun.zenith_deg": 0, "sampling.max_order": 1})
     job.sensor.view_zenith_deg = [0]
     job.sensor.view_azimuth_deg = [0]
@@ -101,8 +102,6 @@ def test_every_primitive_type_from_arrays_renders_its_exact_answer():
         add(s)
         r = ararat.render(job, scene=s, progress=False)
         f = area / 4.0
-        # the sun at nadir: the shadow is the shape itself, so BRF = 1 - f exactly in the mean;
-        # its standard error is binomial
         assert abs(r.brf[0, 0] - (1 - f)) < 4 * r.stderr[0, 0] + 1e-12, (name, r.brf[0, 0], 1 - f, r.stderr[0, 0])
         assert r.stderr[0, 0] > 0
 
@@ -247,8 +246,7 @@ def test_written_scenes_read_back_and_render_the_same_bit_for_bit(tmp_path):
     """Scene.write then Scene.read: a generated maize field (prototypes, clones, triangles,
     cylinders, a plane) and a DEM made from an array give the renders of the scenes in memory."""
     field = ararat.scenes.maize_field(rows=3, plants_per_row=4, models=2, seed=3)
-    os.makedirs(tmp_path / "maize")
-    files = field.write(tmp_path / "maize" / "field.obj")
+    files = field.write(tmp_path / "maize" / "field.obj")  # the folder is made
     assert files[0].endswith("field.obj") and files[1].endswith("field.matlib")
     back = ararat.Scene.read(tmp_path / "maize" / "field.obj")
     assert back.counts == field.counts
